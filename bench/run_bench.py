@@ -3,7 +3,10 @@
 the paper's dry law, side by side in one session; writes bench/RESULTS.md (+ a PNG of time
 per particle-step against N when matplotlib is available).
 
-usage: bench/run_bench.py [--build build] [--steps 2000] [--reps 3] [--scaling]
+usage: bench/run_bench.py [--build build] [--steps 2000] [--reps 5] [--scaling] [--max-k 5]
+Runs, in each repetition and within the same minute: granframe dry (1 and 2 threads), granframe
+wet (capillary/richefeu + liquid/homogeneous, 1 and 2 threads), LAMMPS pair granular (1 and 2
+MPI ranks). --scaling adds periodic tilings of the packing, 8000 k^3 spheres for k = 1..max-k.
 Timing only: nothing here is a test. Run it on a quiet machine.
 """
 import argparse, os, platform, re, shutil, statistics, subprocess, sys, tempfile, time
@@ -55,12 +58,12 @@ def tile_packing(src, dst, k):
     return n, nlo, nhi
 
 
-def granframe_scene(work, packing, lo, hi, steps):
-    text = open(os.path.join(HERE, "dry_periodic_8000.yaml")).read()
+def granframe_scene(work, packing, lo, hi, steps, template="dry_periodic_8000.yaml"):
+    text = open(os.path.join(HERE, template)).read()
     text = text.replace("packing8000.txt", packing)
     text = re.sub(r"box: \[\[.*?\]\]", f"box: [[{lo}, {lo}, {lo}], [{hi}, {hi}, {hi}]]", text, flags=re.S)
     text = re.sub(r"run: \{steps: \d+\}", f"run: {{steps: {steps}}}", text)
-    path = os.path.join(work, f"scene_{os.path.basename(packing)}.yaml")
+    path = os.path.join(work, f"scene_{template.split('_')[0]}_{os.path.basename(packing)}.yaml")
     open(path, "w").write(text)
     return path
 
@@ -69,7 +72,9 @@ def run_granframe(exe, scene, threads, work):
     rss, out = peak_rss_kb(f"{exe} run {scene} -o {work}/gf_out --quiet --threads {threads}")
     m = re.search(r"\(([0-9.e+-]+) s measured, ([0-9.e+-]+) s per particle-step\)", out)
     nb = re.search(r"neighbour search: (\d+) builds, (\d+) candidate pairs \(([0-9.]+) per particle\), (\d+) interacting", out)
-    return float(m.group(2)), rss, nb.groups() if nb else None, out
+    table = out[m.start():] if m else ""
+    table = "\n".join(l.replace("[info] ", "") for l in table.splitlines() if "%" in l or "time per part" in l)
+    return float(m.group(2)), rss, nb.groups() if nb else None, table
 
 
 def run_lammps(work, ranks, steps, natoms):
@@ -92,13 +97,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--steps", type=int, default=2000)
-    ap.add_argument("--reps", type=int, default=3)
-    ap.add_argument("--scaling", action="store_true", help="also N-scaling (8000 x k^3, k = 1, 2, 3, 5)")
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--scaling", action="store_true", help="also N-scaling (8000 x k^3, k = 1 .. max-k)")
+    ap.add_argument("--max-k", type=int, default=5, help="largest tiling factor k for --scaling (5: 10^6 spheres)")
+    ap.add_argument("--wait-policy", default=os.environ.get("OMP_WAIT_POLICY", "passive"),
+                    help="OMP_WAIT_POLICY for granframe (default passive: on a shared, loaded machine spinning "
+                         "OpenMP threads wait for descheduled partners at every barrier; see docs/performance.md)")
     args = ap.parse_args()
+    os.environ["OMP_WAIT_POLICY"] = args.wait_policy
+    t_start = time.time()
     exe = os.path.join(args.build, "bin", "granframe")
     if not os.path.exists(exe):
         print("bench: building granframe")
-        sh(f"cmake -S {ROOT} -B {args.build} -G Ninja -DCMAKE_BUILD_TYPE=Release && cmake --build {args.build}")
+        sh(f"cmake -S {ROOT} -B {args.build} -G Ninja -DCMAKE_BUILD_TYPE=Release -DGRANFRAME_BUILD_TESTS=OFF && cmake --build {args.build}")
     ensure_lammps()
     work = tempfile.mkdtemp(prefix="granframe_bench_")
     for f in ("contact_law_lammps.in", "lammps_bench.in", "txt2data.sh"):
@@ -106,70 +117,153 @@ def main():
     shutil.copy(os.path.join(HERE, "packing8000.txt"), work)
     sh("sh txt2data.sh packing8000.txt > packing8000.data", cwd=work)
     lo, hi = -1.4999053947708700e-02, 1.4999053947708700e-02
-    scene = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
-    rows = {}
-    nbinfo = None
-    rss8000 = None
+    dry = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
+    wet = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps, "wet_periodic_8000.yaml")
+    rows, nbinfo, rss, profile = {}, {}, {}, {}
     for rep in range(args.reps):
-        for threads in (1, 2):
-            t, rss, nb, _ = run_granframe(exe, scene, threads, work)
-            rows.setdefault(f"granframe, {threads} thread{'s' if threads > 1 else ''}", []).append(t)
-            nbinfo = nb or nbinfo
-            rss8000 = rss if threads == 1 else rss8000
+        # One repetition = every configuration once, back to back: the ratios compare runs made
+        # within the same minute on a machine whose load changes.
+        for label, scene in (("dry", dry), ("wet", wet)):
+            for threads in (1, 2):
+                t, r, nb, table = run_granframe(exe, scene, threads, work)
+                key = f"granframe {label}, {threads} thread{'s' if threads > 1 else ''}"
+                rows.setdefault(key, []).append(t)
+                nbinfo[label] = nb or nbinfo.get(label)
+                rss.setdefault(key, []).append(r)
+                if threads == 1 and (label not in profile or t <= min(rows[key])):
+                    profile[label] = table
         for ranks in (1, 2):
             t, z = run_lammps(work, ranks, args.steps, 8000)
             rows.setdefault(f"LAMMPS pair granular, {ranks} MPI rank{'s' if ranks > 1 else ''}", []).append(t)
-        print(f"bench: repetition {rep + 1}/{args.reps} done")
+        print(f"bench: repetition {rep + 1}/{args.reps} done ({time.time() - t_start:.0f} s)", flush=True)
     lmp_ver = sh("lmp -h | head -3")[0].strip().splitlines()[-1] if shutil.which("lmp") else "?"
     gf_ver = sh(f"{exe} --version")[0].strip()
     m = {k: med(v) for k, v in rows.items()}
-    g1, g2 = m["granframe, 1 thread"][0], m["granframe, 2 threads"][0]
+    g1, g2 = m["granframe dry, 1 thread"][0], m["granframe dry, 2 threads"][0]
+    w1, w2 = m["granframe wet, 1 thread"][0], m["granframe wet, 2 threads"][0]
     l1, l2 = m["LAMMPS pair granular, 1 MPI rank"][0], m["LAMMPS pair granular, 2 MPI ranks"][0]
+    # Ratios per repetition (runs of the same minute), then their median and range.
+    def per_rep(a, b):
+        return med([x / y for x, y in zip(rows[a], rows[b])])
+    r_l1 = per_rep("granframe dry, 1 thread", "LAMMPS pair granular, 1 MPI rank")
+    r_l2 = per_rep("granframe dry, 2 threads", "LAMMPS pair granular, 2 MPI ranks")
+    r_s = per_rep("granframe dry, 1 thread", "granframe dry, 2 threads")
+    r_sw = per_rep("granframe wet, 1 thread", "granframe wet, 2 threads")
+    r_w = per_rep("granframe wet, 1 thread", "granframe dry, 1 thread")
+    r_w2 = per_rep("granframe wet, 2 threads", "granframe dry, 2 threads")
     scaling = []
     if args.scaling:
-        for k in (1, 2, 3, 5):
+        for k in range(1, args.max_k + 1):
             pk = os.path.join(work, f"packing_{k}.txt")
             n, nlo, nhi = tile_packing(os.path.join(work, "packing8000.txt"), pk, k)
-            steps = max(50, int(args.steps * 8000 / n))
+            steps = max(20, int(args.steps * 8000 / n))
             sc = granframe_scene(work, pk, nlo, nhi, steps)
-            t, rss, _, _ = run_granframe(exe, sc, 1, work)
-            scaling.append((n, steps, t, rss))
-            print(f"bench: N = {n}: {t:.3g} s per particle-step, peak RSS {rss} kB")
+            t, r, nb, _ = run_granframe(exe, sc, 1, work)
+            scaling.append((n, steps, t, r, nb))
+            os.remove(pk)
+            print(f"bench: N = {n}: {t:.3g} s per particle-step, peak RSS {r} kB ({time.time() - t_start:.0f} s)", flush=True)
+    load = os.getloadavg()
+    cpu = platform.processor() or platform.machine()
+    try:
+        cpu = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    ok = lambda v, target, below=True: "met" if (v <= target if below else v >= target) else "**not met**"
     lines = ["# Peer benchmark results", "",
-             f"Produced by `bench/run_bench.py --steps {args.steps} --reps {args.reps}{' --scaling' if args.scaling else ''}` "
-             f"on {time.strftime('%Y-%m-%d')}; machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-             f"{platform.platform()}.", "",
-             f"- granframe: `{gf_ver}`, `{os.path.relpath(exe, ROOT)} run SCENE --threads N` (scene: bench/dry_periodic_8000.yaml, {args.steps} steps); "
-             "time = the run's own measured loop time (end-of-run timer table).",
+             f"Produced by `/usr/bin/python3 bench/run_bench.py --steps {args.steps} --reps {args.reps}"
+             f"{' --scaling --max-k ' + str(args.max_k) if args.scaling else ''}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} "
+             f"in {time.time() - t_start:.0f} s; machine: {cpu}, {os.cpu_count()} cores, {platform.platform()}; "
+             f"load average at the end {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 min: other jobs share the cores, "
+             "so absolute times are slowed; the ratios compare runs made back to back).", "",
+             f"- granframe: `{gf_ver}`, `{os.path.relpath(exe, ROOT)} run SCENE --threads N` (scenes: bench/dry_periodic_8000.yaml, "
+             f"bench/wet_periodic_8000.yaml, {args.steps} steps); time = the run's own measured step-loop time (end-of-run timer "
+             "table; set-up and the first neighbour build excluded).",
              f"- LAMMPS: {lmp_ver} (Debian `lammps`), `lmp -in bench/peer/lammps_bench.in -var nsteps {args.steps}` "
              "(and `mpirun -np 2`); time = LAMMPS's \"Loop time\".",
              "- Same packing (shared/bench/packing8000.txt), periodic, dt = 1e-6 s, from rest, skin 1e-4 m, kn = 1000 N/m, "
-             "alpha_n = 0.8, gamma_t = 1 N s/m, mu = 0.4.", "",
+             "alpha_n = 0.8, gamma_t = 1 N s/m, mu = 0.4; wet: capillary/richefeu kappa = 0.4 N/m, liquid/homogeneous w = 0.007.",
+             f"- {args.reps} repetitions; each repetition runs every configuration once, back to back. "
+             f"OMP_WAIT_POLICY={args.wait_policy} for granframe (docs/performance.md: with the default spinning wait, "
+             "2 threads on a loaded 2-core machine run several times slower than 1).", "",
              "| run | s per particle-step (median) | min | max |", "|---|---|---|---|"]
     for k, (md, mn, mx) in m.items():
         lines.append(f"| {k} | {md:.3g} | {mn:.3g} | {mx:.3g} |")
-    lines += ["", "| ratio | value | target |", "|---|---|---|",
-              f"| granframe 1 thread / LAMMPS 1 rank | {g1 / l1:.2f} | <= 0.5 |",
-              f"| granframe 2 threads / LAMMPS 2 ranks | {g2 / l2:.2f} | <= 0.5 |",
-              f"| granframe speed-up 1 -> 2 threads | {g1 / g2:.2f} | >= 1.8 |"]
-    if nbinfo:
-        lines += ["", f"granframe neighbour search over the run: {nbinfo[0]} builds, {nbinfo[1]} candidate pairs "
-                  f"({nbinfo[2]} per particle), {nbinfo[3]} interacting pairs at the end "
-                  f"({2 * int(nbinfo[3]) / 8000:.2f} contacts per particle). Peak RSS (8000 spheres, whole process): {rss8000} kB."]
+    lines += ["", "Ratios: median over the repetitions of the ratio within a repetition (min - max).", "",
+              "| ratio | median | min - max | target | |", "|---|---|---|---|---|",
+              f"| granframe dry 1 thread / LAMMPS 1 rank | {r_l1[0]:.2f} | {r_l1[1]:.2f} - {r_l1[2]:.2f} | <= 0.5 | {ok(r_l1[0], 0.5)} |",
+              f"| granframe dry 2 threads / LAMMPS 2 ranks | {r_l2[0]:.2f} | {r_l2[1]:.2f} - {r_l2[2]:.2f} | <= 0.5 | {ok(r_l2[0], 0.5)} |",
+              f"| granframe dry speed-up 1 -> 2 threads | {r_s[0]:.2f} | {r_s[1]:.2f} - {r_s[2]:.2f} | >= 1.8 | {ok(r_s[0], 1.8, False)} |",
+              f"| granframe wet speed-up 1 -> 2 threads | {r_sw[0]:.2f} | {r_sw[1]:.2f} - {r_sw[2]:.2f} | >= 1.8 | {ok(r_sw[0], 1.8, False)} |",
+              f"| granframe wet / dry, 1 thread | {r_w[0]:.2f} | {r_w[1]:.2f} - {r_w[2]:.2f} | <= 1.5 | {ok(r_w[0], 1.5)} |",
+              f"| granframe wet / dry, 2 threads | {r_w2[0]:.2f} | {r_w2[1]:.2f} - {r_w2[2]:.2f} | <= 1.5 | {ok(r_w2[0], 1.5)} |"]
+    # What limits a target that is not met (the analysis behind it: docs/performance.md).
+    limits = []
+    if r_l1[0] > 0.5 or r_l2[0] > 0.5:
+        limits.append("- **granframe vs LAMMPS**: granframe makes about eight passes per step over the contact table "
+                      "(reset, geometry, one per sub-law, friction's contact count, assembly, gather, events), each streaming "
+                      "its columns for every candidate pair (~3.5 MB for 8000 spheres, more than a core's L2), where LAMMPS's "
+                      "`pair granular` makes one fused pass over its neighbour list. The profile below has no single hot spot "
+                      "(geometry, assembly and friction about a quarter each): the cost is the number of passes, the price of "
+                      "sub-laws as separate plugins. Next steps, with their expected gains: docs/performance.md.")
+    if r_s[0] < 1.8 or r_sw[0] < 1.8:
+        limits.append("- **2 threads**: every per-contact and per-particle loop of the dry path is parallel (bit-identical "
+                      "for any thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
+                      "other jobs (load average above) the two threads rarely run at once and each of the ~10 parallel loops "
+                      "of a step ends in a barrier waiting for the descheduled one; serial remainder: the integrator (~4 % of "
+                      "the dry step), the capillary law (~13 % of the wet step). The figure says little about a quiet machine.")
+    if r_w[0] > 1.5:
+        limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
+                      "dry one; the capillary law (serial) and the per-step scan of bridge volumes for the neighbour range "
+                      "add the rest.")
+    if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
+        limits.append("- **N-scaling**: flat up to the N whose working set (about 1.2 kB per sphere) still fits the caches; "
+                      "beyond, every pass over the contact table streams from DRAM shared with the other jobs. Fewer passes "
+                      "(above) would flatten it.")
+    if len(scaling) >= 2 and 1024 * (scaling[-1][3] - scaling[-2][3]) / (scaling[-1][0] - scaling[-2][0]) > 1000:
+        limits.append("- **memory**: the contact table is about 70 % of it (3.8 candidate pairs per sphere, each with keys, "
+                      "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags, the friction "
+                      "column and the assembly's 7 doubles).")
+    if limits:
+        lines += ["", "## Targets not met: what limits them", ""] + limits
+    for label in ("dry", "wet"):
+        nb = nbinfo.get(label)
+        if nb:
+            lines += ["", f"granframe {label}: neighbour search over the run: {nb[0]} builds, {nb[1]} candidate pairs "
+                      f"({nb[2]} per particle), {nb[3]} interacting pairs at the end "
+                      f"({2 * int(nb[3]) / 8000:.2f} contacts per particle). Peak RSS (8000 spheres, whole process, 1 thread): "
+                      f"{statistics.median(rss[f'granframe {label}, 1 thread'])} kB."]
+    for label in ("dry", "wet"):
+        if label in profile:
+            lines += ["", f"Profile, granframe {label}, 1 thread (the run's timer table, fastest repetition):", "", "```",
+                      profile[label], "```"]
     if scaling:
-        lines += ["", "## N-scaling (1 thread)", "", "| N | steps | s per particle-step | peak RSS (kB) | RSS per particle (B) |",
-                  "|---|---|---|---|---|"]
-        for n, steps, t, rss in scaling:
-            lines.append(f"| {n} | {steps} | {t:.3g} | {rss} | {1024 * rss / n:.0f} |")
+        lines += ["", "## N-scaling (dry, 1 thread)", "",
+                  "Periodic k x k x k tilings of the packing (same density, same contacts per particle); steps = "
+                  f"max(20, {args.steps} x 8000 / N).", "",
+                  "| N | steps | s per particle-step | vs N = 8000 | peak RSS (kB) | RSS per particle (B) | candidate pairs per particle |",
+                  "|---|---|---|---|---|---|---|"]
+        t0 = scaling[0][2]
+        for n, steps, t, r, nb in scaling:
+            lines.append(f"| {n} | {steps} | {t:.3g} | {t / t0:.2f} | {r} | {1024 * r / n:.0f} | {nb[2] if nb else '?'} |")
+        ts = [s[2] for s in scaling]
+        lines += ["", f"Spread of the time per particle-step over N: max/min = {max(ts) / min(ts):.2f} (target: flat within 30 %, "
+                  f"i.e. <= 1.3: {ok(max(ts) / min(ts), 1.3)})."]
+        if len(scaling) >= 2:
+            (n1, _, _, r1, _), (n2, _, _, r2, _) = scaling[-2], scaling[-1]
+            lines += [f"Memory per particle, from the growth of the peak RSS between the two largest N (fixed costs cancel): "
+                      f"{1024 * (r2 - r1) / (n2 - n1):.0f} B per particle, contacts included (aim: <= 1 kB)."]
         try:
             import matplotlib
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
             fig, ax = plt.subplots(figsize=(5, 3.5))
-            ax.loglog([s[0] for s in scaling], [s[2] for s in scaling], "o-")
+            ax.semilogx([s[0] for s in scaling], [s[2] for s in scaling], "o-", label="granframe, 1 thread")
+            ax.axhline(l1, color="gray", ls="--", label="LAMMPS 1 rank, N = 8000")
+            ax.set_ylim(0, max(max(ts), l1) * 1.2)
             ax.set_xlabel("number of spheres N")
             ax.set_ylabel("s per particle-step")
-            ax.set_title("granframe, dry paper law, 1 thread")
+            ax.set_title("dry paper law, periodic packing")
+            ax.legend(fontsize=8)
             fig.tight_layout()
             fig.savefig(os.path.join(HERE, "scaling.png"), dpi=120)
             lines += ["", "![time per particle-step against N](scaling.png)"]

@@ -120,21 +120,39 @@ void ContactTable::remap_local(const ParticleStore& particles) {
 }
 
 void ContactTable::begin_step() {
-  std::fill(fn_contact.begin(), fn_contact.end(), 0.0);
-  std::fill(fn_cohesion.begin(), fn_cohesion.end(), 0.0);
-  for (auto& f : ft) f.setZero();
-  std::fill(active.begin(), active.end(), 0);
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(size());
+  double* __restrict fn = fn_contact.data();
+  double* __restrict fc = fn_cohesion.data();
+  // Not ft.data()->data(): a member call through the null data() of an empty table is UB (UBSan).
+  double* __restrict f = reinterpret_cast<double*>(ft.data());
+  std::uint8_t* __restrict a = active.data();
+#pragma omp parallel for schedule(static) if (n > 4096)
+  for (std::ptrdiff_t c = 0; c < n; ++c) {
+    fn[c] = fc[c] = 0.0;
+    f[3 * c] = f[3 * c + 1] = f[3 * c + 2] = 0.0;
+    a[c] = 0;
+  }
 }
 
 void ContactTable::detect_events() {
   made.clear();
   broken.clear();
-  // Most steps change no contact: one memcmp settles it.
+  // Most steps change no contact: one memcmp settles it. Otherwise eight flags are compared
+  // at a time and only the words that differ are looked at (a few contacts change a step).
   if (active.empty() || std::memcmp(active.data(), was_active.data(), active.size()) == 0) return;
-  for (std::size_t k = 0; k < size(); ++k) {
+  const std::size_t n = size(), words = n / 8;
+  auto look = [&](std::size_t k) {
     if (active[k] && !was_active[k]) made.push_back(k);
     else if (!active[k] && was_active[k]) broken.push_back(k);
+  };
+  for (std::size_t w = 0; w < words; ++w) {
+    std::uint64_t a, b;
+    std::memcpy(&a, active.data() + 8 * w, 8);
+    std::memcpy(&b, was_active.data() + 8 * w, 8);
+    if (a == b) continue;
+    for (std::size_t k = 8 * w; k < 8 * w + 8; ++k) look(k);
   }
+  for (std::size_t k = 8 * words; k < n; ++k) look(k);
 }
 
 void ContactTable::end_step() { was_active = active; }

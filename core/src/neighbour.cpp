@@ -261,15 +261,20 @@ bool NeighbourSearch::needs_rebuild(const ParticleStore& particles, const Domain
   const double limit_sq = 0.25 * budget * budget;
   const std::vector<Vec3>& x = particles.position;
   const bool periodic = domain.any_periodic();
-  for (std::size_t i = 0; i < n; ++i) {
+  // Every step, so in parallel (a count of the particles past the limit: the answer does not
+  // depend on the thread count).
+  std::size_t moved_too_far = 0;
+  const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static) reduction(+ : moved_too_far) if (n > 8192)
+  for (std::ptrdiff_t i = 0; i < count; ++i) {
     const Vec3 d = x[i] - position_at_build_[i];
     // The nearest image is never longer than the plain difference, so only a long plain
     // difference (rare: a particle wrapped since the build) pays for the rounding.
     if (d.squaredNorm() > limit_sq &&
         (!periodic || domain.minimum_image(d).squaredNorm() > limit_sq))
-      return true;
+      ++moved_too_far;
   }
-  return false;
+  return moved_too_far > 0;
 }
 
 }  // namespace granframe

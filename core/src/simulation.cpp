@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <utility>
 
 namespace granframe {
 
@@ -131,6 +132,7 @@ void Simulation::make_components() {
   for (auto& st : scene_.stages) conditions_.push_back(st.condition ? dynamic_cast<Condition*>(take(*st.condition)) : nullptr);
 
   ctx_->dt = integrator_->dt();
+  ctx_->integrator = integrator_;
   ctx_->interactions = std::span<Interaction* const>(interactions_.data(), interactions_.size());
   for (auto& c : owned_) {
     const PhaseMask m = c->phases();
@@ -167,6 +169,8 @@ void Simulation::build() {
   if (resuming) load_checkpoint_particles(options_.resume);
   else generate_particles();
   default_box();
+  // A resumed run keeps the checkpoint's order: it continues bit for bit.
+  if (!resuming) sort_particles_spatially();
   for (auto& c : owned_) c->setup(*ctx_);
   if (resuming) load_checkpoint_state(options_.resume);
   if (scene_.skin < 0) {
@@ -187,7 +191,54 @@ void Simulation::build() {
     interaction_phase();
     run_phase(Phase::post_force);
   }
+  double lightest = std::numeric_limits<double>::infinity(), second = lightest;
+  for (double m : particles_.mass) {
+    if (m < lightest) second = std::exchange(lightest, m);
+    else second = std::min(second, m);
+  }
+  lightest_reduced_mass_ = std::isfinite(second) ? lightest * second / (lightest + second) : lightest;
+  last_guard_kinetic_energy_ = peak_kinetic_energy_ = kinetic_energy();
   built_ = true;
+}
+
+// Particles in Morton (Z-curve) order of a grid one largest diameter wide, once before the
+// first step: spatial neighbours become memory neighbours, so the pair loops find particle j
+// in cache (measured: docs/performance.md). Only for large systems: small scenes keep the
+// order in which their particles were listed, which tests and users index by.
+void Simulation::sort_particles_spatially() {
+  constexpr std::size_t kSortMinParticles = 4096;
+  auto& p = particles_;
+  const std::size_t n = p.size();
+  if (n < kSortMinParticles || p.owned() != n) return;
+  Vec3 lo = p.position[0], hi = lo;
+  double rmax = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    lo = lo.cwiseMin(p.position[i]);
+    hi = hi.cwiseMax(p.position[i]);
+    rmax = std::max(rmax, p.radius[i]);
+  }
+  if (!lo.allFinite() || !hi.allFinite() || !(rmax > 0)) return;
+  constexpr int kBits = 21;  // 3 x 21 bits in one 64-bit code
+  const double cell = std::max(2.0 * rmax, (hi - lo).maxCoeff() / double((1 << kBits) - 1));
+  auto spread = [](std::uint64_t v) {  // bit k of v goes to bit 3k
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  std::vector<std::pair<std::uint64_t, Index>> code(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t m = 0;
+    for (int a = 0; a < 3; ++a) m |= spread(static_cast<std::uint64_t>((p.position[i][a] - lo[a]) / cell)) << a;
+    code[i] = {m, static_cast<Index>(i)};
+  }
+  std::sort(code.begin(), code.end());
+  std::vector<Index> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = code[k].second;
+  p.permute(order);
 }
 
 void Simulation::generate_particles() {
@@ -236,31 +287,60 @@ void Simulation::neighbour_phase(bool force_rebuild) {
 
 // Pairs farther apart than any law reaches get only their gap: normal, relative velocity and
 // reduced mass are filled where gap <= range (docs/step.md), which is most of the saving in a
-// dense packing whose candidate list holds the skin shell too.
+// dense packing whose candidate list holds the skin shell too; the pairs' reduced masses are
+// constant and filled at the rebuild (build_gather_lists). The loop works on raw arrays
+// (Vec3 is three contiguous doubles) so that the compiler keeps every base pointer in a
+// register instead of reloading it after each store (docs/performance.md).
 void Simulation::compute_geometry(ContactTable& t) {
   const auto& p = particles_;
   const std::size_t n = t.size();
   const double reach = range_;
   const Vec3 L = domain_.box.length();
-  const double* inv_mass = inv_mass_.data();
   if (!t.walls()) {
+    const double* __restrict x = reinterpret_cast<const double*>(p.position.data());
+    const double* __restrict v = reinterpret_cast<const double*>(p.velocity.data());
+    const double* __restrict w = reinterpret_cast<const double*>(p.angular_velocity.data());
+    const double* __restrict radius = p.radius.data();
+    const Index* __restrict ti = t.i.data();
+    const Index* __restrict tj = t.j.data();
+    const std::array<std::int8_t, 3>* __restrict shift = t.shift.data();
+    double* __restrict gap = t.gap.data();
+    double* __restrict normal = reinterpret_cast<double*>(t.normal.data());
+    double* __restrict rel_v = reinterpret_cast<double*>(t.relative_velocity.data());
+    std::uint8_t* __restrict active = t.active.data();
+    const double Lx = L[0], Ly = L[1], Lz = L[2];
 #pragma omp parallel for schedule(static) if (n > 4096)
     for (std::size_t c = 0; c < n; ++c) {
-      const Index i = t.i[c], j = t.j[c];
-      const auto& s = t.shift[c];
-      const Vec3 d = p.position[j] - p.position[i] + Vec3(s[0] * L[0], s[1] * L[1], s[2] * L[2]);
-      const double ri = p.radius[i], rj = p.radius[j];
-      const double dist = d.norm();
-      const double gap = dist - ri - rj;
-      t.gap[c] = gap;
-      t.active[c] = gap < 0;
-      if (gap > reach) continue;
-      const Vec3 n_ij = d / dist;
-      t.normal[c] = n_ij;
-      // v_j + w_j x b_j - v_i - w_i x b_i with b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n.
-      t.relative_velocity[c] = p.velocity[j] - p.velocity[i] -
-                               ((rj + 0.5 * gap) * p.angular_velocity[j] + (ri + 0.5 * gap) * p.angular_velocity[i]).cross(n_ij);
-      t.reduced_mass[c] = 1.0 / (inv_mass[i] + inv_mass[j]);
+      const std::size_t i = ti[c], j = tj[c];
+      const double* xi = x + 3 * i;
+      const double* xj = x + 3 * j;
+      const double dx = xj[0] - xi[0] + shift[c][0] * Lx;
+      const double dy = xj[1] - xi[1] + shift[c][1] * Ly;
+      const double dz = xj[2] - xi[2] + shift[c][2] * Lz;
+      const double ri = radius[i], rj = radius[j];
+      const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double g = dist - ri - rj;
+      gap[c] = g;
+      active[c] = g < 0;
+      if (g > reach) continue;
+      const double inv_dist = 1.0 / dist;
+      const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
+      double* nc = normal + 3 * c;
+      nc[0] = nx;
+      nc[1] = ny;
+      nc[2] = nz;
+      // v_j + w_j x b_j - v_i - w_i x b_i with b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n:
+      // v_j - v_i - s x n with s = (rj + gap/2) w_j + (ri + gap/2) w_i.
+      const double bi = ri + 0.5 * g, bj = rj + 0.5 * g;
+      const double* wi = w + 3 * i;
+      const double* wj = w + 3 * j;
+      const double sx = bj * wj[0] + bi * wi[0], sy = bj * wj[1] + bi * wi[1], sz = bj * wj[2] + bi * wi[2];
+      const double* vi = v + 3 * i;
+      const double* vj = v + 3 * j;
+      double* rc = rel_v + 3 * c;
+      rc[0] = vj[0] - vi[0] - (sy * nz - sz * ny);
+      rc[1] = vj[1] - vi[1] - (sz * nx - sx * nz);
+      rc[2] = vj[2] - vi[2] - (sx * ny - sy * nx);
     }
   } else {
     for (std::size_t c = 0; c < n; ++c) {
@@ -278,8 +358,10 @@ void Simulation::compute_geometry(ContactTable& t) {
 }
 
 // Forces go to particles by a gather over each particle's contacts in a fixed order (CSR built
-// at each rebuild): no atomics, and the sums do not depend on the thread count. Each contact
-// has two slots, 2c for i and 2c+1 for j, holding the force and torque on that particle.
+// at each rebuild): no atomics, and the sums do not depend on the thread count. A contact
+// keeps three things for the gather: the force on i, n x ft and gap/2; slot 2c + side lists it
+// for i (side 0: +force) and for j (side 1: -force), and each side's torque is
+// (R_side + gap/2) n x ft with the gathering particle's own radius.
 void Simulation::build_gather_lists() {
   const std::size_t np = particles_.size(), nc = pairs_.size();
   gather_start_.assign(np + 1, 0);
@@ -294,45 +376,78 @@ void Simulation::build_gather_lists() {
     gather_slot_[fill[pairs_.i[c]]++] = static_cast<std::uint32_t>(2 * c);
     gather_slot_[fill[pairs_.j[c]]++] = static_cast<std::uint32_t>(2 * c + 1);
   }
-  slot_force_.resize(2 * nc);
-  slot_torque_.resize(2 * nc);
+  contact_force_.resize(nc);
+  contact_lever_.resize(nc);
+  contact_half_gap_.resize(nc);
   inv_mass_.resize(np);
   for (std::size_t i = 0; i < np; ++i) inv_mass_[i] = 1.0 / particles_.mass[i];
+  // Constant between rebuilds: filled once here for every entry rather than at every step.
+  for (std::size_t c = 0; c < nc; ++c)
+    pairs_.reduced_mass[c] = 1.0 / (inv_mass_[pairs_.i[c]] + inv_mass_[pairs_.j[c]]);
 }
 
 void Simulation::assemble_forces() {
   auto& p = particles_;
   auto& t = pairs_;
   const std::size_t nc = t.size(), np = p.size();
+  const std::uint8_t* __restrict active = t.active.data();
+  const double* __restrict fn_contact = t.fn_contact.data();
+  const double* __restrict fn_cohesion = t.fn_cohesion.data();
+  const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
+  const double* __restrict ft = reinterpret_cast<const double*>(t.ft.data());
+  const double* __restrict gap = t.gap.data();
+  double* __restrict force = reinterpret_cast<double*>(contact_force_.data());
+  double* __restrict lever = reinterpret_cast<double*>(contact_lever_.data());
+  double* __restrict half_gap = contact_half_gap_.data();
 #pragma omp parallel for schedule(static) if (nc > 4096)
   for (std::size_t c = 0; c < nc; ++c) {
-    if (!t.active[c]) {
-      slot_force_[2 * c].setZero();
-      slot_force_[2 * c + 1].setZero();
-      slot_torque_[2 * c].setZero();
-      slot_torque_[2 * c + 1].setZero();
+    double* f = force + 3 * c;
+    double* q = lever + 3 * c;
+    if (!active[c]) {
+      f[0] = f[1] = f[2] = q[0] = q[1] = q[2] = 0.0;
+      half_gap[c] = 0.0;
       continue;
     }
-    const Vec3 f_i = -(t.fn_contact[c] + t.fn_cohesion[c]) * t.normal[c] + t.ft[c];
-    // Torques about each centre from the tangential force at the mid-gap contact point:
-    // b_i x ft = (R_i + gap/2) n x ft, b_j x (-ft) = (R_j + gap/2) n x ft.
-    const Vec3 n_x_ft = t.normal[c].cross(t.ft[c]);
-    const double half_gap = 0.5 * t.gap[c];
-    slot_force_[2 * c] = f_i;
-    slot_force_[2 * c + 1] = -f_i;
-    slot_torque_[2 * c] = (p.radius[t.i[c]] + half_gap) * n_x_ft;
-    slot_torque_[2 * c + 1] = (p.radius[t.j[c]] + half_gap) * n_x_ft;
+    const double* n = normal + 3 * c;
+    const double* s = ft + 3 * c;
+    const double fn = fn_contact[c] + fn_cohesion[c];
+    f[0] = -fn * n[0] + s[0];
+    f[1] = -fn * n[1] + s[1];
+    f[2] = -fn * n[2] + s[2];
+    // n x ft: the torque about either centre is (R + gap/2) n x ft (b_i x ft = b_j x (-ft)).
+    q[0] = n[1] * s[2] - n[2] * s[1];
+    q[1] = n[2] * s[0] - n[0] * s[2];
+    q[2] = n[0] * s[1] - n[1] * s[0];
+    half_gap[c] = 0.5 * gap[c];
   }
+  const std::uint32_t* __restrict start = gather_start_.data();
+  const std::uint32_t* __restrict slot = gather_slot_.data();
+  const double* __restrict radius = p.radius.data();
+  double* __restrict pf = reinterpret_cast<double*>(p.force.data());
+  double* __restrict pt = reinterpret_cast<double*>(p.torque.data());
 #pragma omp parallel for schedule(static) if (np > 2048)
   for (std::size_t i = 0; i < np; ++i) {
-    Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
-    for (std::uint32_t k = gather_start_[i]; k < gather_start_[i + 1]; ++k) {
-      const std::uint32_t s = gather_slot_[k];
-      f += slot_force_[s];
-      tq += slot_torque_[s];
+    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
+    const double r = radius[i];
+    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const std::uint32_t c = slot[k] >> 1;
+      const double sign = (slot[k] & 1) ? -1.0 : 1.0;  // exact: the sums equal those of +-f
+      const double* f = force + 3 * c;
+      const double* q = lever + 3 * c;
+      const double arm = r + half_gap[c];
+      fx += sign * f[0];
+      fy += sign * f[1];
+      fz += sign * f[2];
+      tx += arm * q[0];
+      ty += arm * q[1];
+      tz += arm * q[2];
     }
-    p.force[i] += f;
-    p.torque[i] += tq;
+    pf[3 * i] += fx;
+    pf[3 * i + 1] += fy;
+    pf[3 * i + 2] += fz;
+    pt[3 * i] += tx;
+    pt[3 * i + 1] += ty;
+    pt[3 * i + 2] += tz;
   }
   auto& w = wall_contacts_;
   for (std::size_t c = 0; c < w.size(); ++c) {
@@ -350,6 +465,8 @@ void Simulation::interaction_phase() {
   wall_contacts_.begin_step();
   for (auto& w : domain_.walls) w.force.setZero();
   auto t0 = Clock::now();
+  // A component may rebuild the table between neighbour builds (the liquid adds its bonds).
+  if (gather_slot_.size() != 2 * pairs_.size()) build_gather_lists();
   compute_geometry(pairs_);
   compute_geometry(wall_contacts_);
   timers_.add(t_geometry_, since(t0));
@@ -514,8 +631,47 @@ void Simulation::check_guards() {
   peak_kinetic_energy_ = std::max(peak_kinetic_energy_, ke);
 }
 
+// A contact whose omega0·dt is beyond what the integrator can hold undamped gains energy at
+// every step it lasts: a collision of two or three steps can leave with hundreds of times its
+// energy before the energy guard sees a trend, so this runs every step — but only when the
+// lightest possible pair could be beyond the limit (a forced time step), at no cost otherwise.
+void Simulation::check_contact_stability() const {
+  double stiffness = 0, damping_ratio = 0;
+  for (auto* law : interactions_) {
+    stiffness += law->normal_stiffness();
+    damping_ratio += law->normal_damping_ratio();
+  }
+  if (stiffness <= 0) return;
+  const double limit = integrator_->stable_omega_dt(damping_ratio);
+  // omega0 dt > limit  <=>  reduced mass < k dt^2 / limit^2
+  const double unstable_below = stiffness * ctx_->dt * ctx_->dt / (limit * limit);
+  if (unstable_below <= lightest_reduced_mass_) return;
+  const double suggest = suggested_dt();
+  auto check = [&](const ContactTable& t) {
+    for (std::size_t c = 0; c < t.size(); ++c) {
+      if (t.gap[c] >= 0 || t.reduced_mass[c] >= unstable_below || !(t.reduced_mass[c] > 0)) continue;
+      const double omega_dt = std::sqrt(stiffness / t.reduced_mass[c]) * ctx_->dt;
+      const Index i = t.i[c], j = t.j[c];
+      const std::string other = t.walls() ? "wall " + domain_.walls[j].name : fmt::format("particle {}", particles_.id[j]);
+      throw NumericalError(
+          fmt::format("contact between particle {} and {} is beyond the integrator's stability limit at step {}",
+                      particles_.id[i], other, ctx_->step),
+          fmt::format("step {} (t = {:g} s): contact between particle {} (radius {:g} m) and {}: normal stiffness {:g} N/m on a "
+                      "reduced mass {:g} kg gives omega0 dt = {:.3g} at dt = {:g} s, beyond {:.3g}, the largest {} integrates without "
+                      "growth at alpha_n = {:g}; overlap {:g} m, normal force {:g} N.\nlikely cause: the time step was forced past the advisor's bound "
+                      "(--force); suggested time step <= {:.3g} s (guards.contact_stability: false turns this check off)",
+                      ctx_->step, ctx_->time, particles_.id[i], particles_.radius[i], other, stiffness, t.reduced_mass[c],
+                      omega_dt, ctx_->dt, limit, integrator_->type(), damping_ratio, -t.gap[c], t.normal_force(c),
+                      std::min(suggest, 0.5 * limit / std::sqrt(stiffness / t.reduced_mass[c]))));
+    }
+  };
+  check(pairs_);
+  check(wall_contacts_);
+}
+
 void Simulation::after_step() {
   events_.clear_emitted();
+  if (scene_.guards.contact_stability) check_contact_stability();
   if (ctx_->step % scene_.guards.check_every == 0) check_guards();
   if (results_ && ctx_->step % scene_.output.series_every == 0) record_series();
   for (auto& s : observers_) {
@@ -530,7 +686,9 @@ void Simulation::after_step() {
     if (fire) fire_observer(s);
   }
   const auto now = std::chrono::steady_clock::now();
-  if (results_ && std::chrono::duration<double>(now - last_flush_).count() > scene_.output.flush_every_s) {
+  const bool flush_due = (scene_.output.flush_every > 0 && ctx_->step % scene_.output.flush_every == 0) ||
+                         std::chrono::duration<double>(now - last_flush_).count() > scene_.output.flush_every_s;
+  if (results_ && flush_due) {
     results_->flush();
     last_flush_ = now;
   }
@@ -628,6 +786,8 @@ void Simulation::apply_overrides(const std::vector<ParamOverride>& set) {
     c->configure(spec->params);
     log_->info("stage '{}': {} = {}", stage_.name, o.path, spec->info->declaration.find(o.param)->value_text(o.value));
   }
+  // A stage may `set: {integrator.dt: ...}`: the clock and every law reading ctx.dt follow.
+  ctx_->dt = integrator_->dt();
 }
 
 int Simulation::run_stage(std::size_t k) {
@@ -747,6 +907,8 @@ int Simulation::run() {
                         {"n_particles", static_cast<std::int64_t>(particles_.owned())}});
     record_series();
   }
+  // Readable from the first step on: a SIGKILL before the first scheduled flush leaves a file too.
+  if (results_) results_->flush();
   int status = kExitOk;
   try {
     status = run_stages();

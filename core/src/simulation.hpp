@@ -104,6 +104,7 @@ class Simulation {
   void open_results_for_resume();
   void make_component(const ComponentSpec& spec, std::unique_ptr<Component>& out);
   void generate_particles();
+  void sort_particles_spatially();
   void run_phase(Phase p);
   void neighbour_phase(bool force_rebuild = false);
   void interaction_phase();
@@ -117,8 +118,10 @@ class Simulation {
   void after_step();
   void progress(bool final = false);
   void check_guards();
+  void check_contact_stability() const;
   double suggested_dt() const;
   double last_guard_kinetic_energy_ = 0, peak_kinetic_energy_ = 0;
+  double lightest_reduced_mass_ = 0;  // of any possible pair: below it no contact can exist
   void apply_overrides(const std::vector<ParamOverride>& set);
   ComponentSpec* spec_for(const ParamOverride& o);
   Component* instance_for(const ParamOverride& o);
@@ -143,7 +146,8 @@ class Simulation {
   // Force assembly scratch, sized at each neighbour rebuild.
   std::vector<std::uint32_t> gather_start_;
   std::vector<std::uint32_t> gather_slot_;
-  std::vector<Vec3> slot_force_, slot_torque_;
+  std::vector<Vec3> contact_force_, contact_lever_;  // force on i and n x ft, per pair
+  std::vector<double> contact_half_gap_;
   std::vector<double> inv_mass_;
 
   std::vector<std::unique_ptr<Component>> owned_;

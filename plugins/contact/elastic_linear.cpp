@@ -2,6 +2,7 @@
 #include "laws.hpp"
 #include "lightest_pair.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -17,10 +18,19 @@ void ElasticLinear::configure(const Params& p) { kn_ = p.real("kn"); }
 
 void ElasticLinear::compute(Context& ctx, ContactBatch& b) {
   auto& t = b.table;
-  for (std::size_t c = b.begin; c < b.end; ++c) {
-    const double gap = t.gap[c];
-    if (gap >= 0.0 || !applies(ctx, b, c)) continue;
-    t.fn_contact[c] -= kn_ * gap;
+  const double* __restrict gap = t.gap.data();
+  double* __restrict fn = t.fn_contact.data();
+  const double kn = kn_;
+  const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
+  if (material_filter.empty()) {
+    // min(gap, 0) instead of a branch: the loop vectorises, and adds exactly 0 out of overlap.
+#pragma omp parallel for schedule(static) if (end - begin > 4096)
+    for (std::ptrdiff_t c = begin; c < end; ++c) fn[c] -= kn * std::min(gap[c], 0.0);
+    return;
+  }
+  for (std::ptrdiff_t c = begin; c < end; ++c) {
+    if (gap[c] >= 0.0 || !applies(ctx, b, c)) continue;
+    fn[c] -= kn * gap[c];
   }
 }
 

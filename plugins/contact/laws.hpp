@@ -23,6 +23,7 @@ class NormalViscous final : public Interaction {
   void setup(Context& ctx) override;
   void compute(Context& ctx, ContactBatch& b) override;
   void advise_timestep(const Context& ctx, std::vector<TimestepBound>& out) const override;
+  double normal_damping_ratio() const override { return alpha_; }
 
  private:
   double alpha_ = 0, kn_ = 0;

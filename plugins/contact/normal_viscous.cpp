@@ -39,12 +39,22 @@ void NormalViscous::setup(Context& ctx) {
 void NormalViscous::compute(Context& ctx, ContactBatch& b) {
   auto& t = b.table;
   const double coef = 2.0 * alpha_ * std::sqrt(kn_);
-  for (std::size_t c = b.begin; c < b.end; ++c) {
-    if (t.gap[c] >= 0.0 || !applies(ctx, b, c)) continue;
-    const double gap_rate = t.relative_velocity[c].dot(t.normal[c]);
-    double fd = -coef * std::sqrt(t.reduced_mass[c]) * gap_rate;
-    if (clip_ && t.fn_contact[c] + fd < 0.0) fd = -t.fn_contact[c];
-    t.fn_contact[c] += fd;
+  const double* __restrict gap = t.gap.data();
+  const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
+  const double* __restrict rel_v = reinterpret_cast<const double*>(t.relative_velocity.data());
+  const double* __restrict reduced_mass = t.reduced_mass.data();
+  double* __restrict fn = t.fn_contact.data();
+  const bool clip = clip_, every_contact = material_filter.empty();
+  const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
+#pragma omp parallel for schedule(static) if (end - begin > 4096)
+  for (std::ptrdiff_t c = begin; c < end; ++c) {
+    if (gap[c] >= 0.0 || (!every_contact && !applies(ctx, b, c))) continue;
+    const double* n = normal + 3 * c;
+    const double* v = rel_v + 3 * c;
+    const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+    double fd = -coef * std::sqrt(reduced_mass[c]) * gap_rate;
+    if (clip && fn[c] + fd < 0.0) fd = -fn[c];
+    fn[c] += fd;
   }
 }
 

@@ -4,6 +4,7 @@
 #include <granframe/plugin.hpp>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -70,29 +71,54 @@ class ViscousCoulomb final : public Interaction {
   void compute(Context& ctx, ContactBatch& b) override {
     if (limited_ && counted_step_ != ctx.step) count_contacts(ctx);
     ContactTable& t = b.table;
-    auto mobilisation = t.state(b.walls ? wall_slot_ : pair_slot_);
+    auto mobilisation_column = t.state(b.walls ? wall_slot_ : pair_slot_);
     const double dt = ctx.dt;
-    for (std::size_t c = b.begin; c < b.end; ++c) {
+    // The integrator says how fast a viscous force may stop a velocity without reversing it
+    // (1 for half-step Verlet: mt |vt| / dt stops it in one step; less for predicted schemes).
+    const double rate_limit = ctx.integrator ? ctx.integrator->viscous_rate_limit() : 1.0;
+    // A tight loop on raw arrays, parallel over contacts (each writes only its own row, so the
+    // result does not depend on the thread count); the arithmetic is that of the law as written.
+    const double* __restrict gap = t.gap.data();
+    const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
+    const double* __restrict rel_v = reinterpret_cast<const double*>(t.relative_velocity.data());
+    const double* __restrict fn_contact = t.fn_contact.data();
+    const Index* __restrict ti = t.i.data();
+    const Index* __restrict tj = t.j.data();
+    const double* __restrict compliance = shared_compliance_.data();
+    double* __restrict ft = reinterpret_cast<double*>(t.ft.data());
+    double* __restrict mobilisation = mobilisation_column.data();
+    const double mu = mu_, gamma_t = gamma_t_;
+    const bool limited = limited_, walls = b.walls;
+    const bool every_contact = material_filter.empty() && !walls;
+    const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
+#pragma omp parallel for schedule(static) if (end - begin > 4096)
+    for (std::ptrdiff_t c = begin; c < end; ++c) {
       mobilisation[c] = 0.0;
-      if (t.gap[c] >= 0.0 || !frictional(ctx, b, c)) continue;
-      const Vec3& n = t.normal[c];
-      const Vec3 vt = t.relative_velocity[c] - t.relative_velocity[c].dot(n) * n;  // j's surface relative to i's
-      const double speed = vt.norm();
-      const double fn = t.fn_contact[c];
-      const double coulomb = mu_ * std::max(0.0, fn);
-      double viscous = gamma_t_ * speed;
+      if (gap[c] >= 0.0 || (!every_contact && !frictional(ctx, b, c))) continue;
+      const double* n = normal + 3 * c;
+      const double* v = rel_v + 3 * c;
+      const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+      // j's surface relative to i's, tangential part
+      const double vx = v[0] - vn * n[0], vy = v[1] - vn * n[1], vz = v[2] - vn * n[2];
+      const double speed = std::sqrt(vx * vx + vy * vy + vz * vz);
+      const double coulomb = mu * std::max(0.0, fn_contact[c]);
+      double viscous = gamma_t * speed;
       mobilisation[c] = coulomb > 0 ? viscous / coulomb : (speed > 0 ? kNotInCone : 0.0);
       if (speed == 0.0) continue;
-      if (limited_) {
+      if (limited) {
         // 1/mt summed over the frictional contacts of both spheres: no mode of the coupled sliding
         // velocities is over-corrected in one step (a Gershgorin bound; one contact: mt |vt| / dt).
         // Per contact alone is not enough in a packing: measured in the 8000-sphere wet packing,
         // 84 % of the contact-steps then reverse a force above mu fn / 2, as with explicit.
-        const double inverse_mass = shared_compliance_[t.i[c]] + (b.walls ? 0.0 : shared_compliance_[t.j[c]]);
-        if (inverse_mass > 0) viscous = std::min(viscous, speed / (dt * inverse_mass));
+        const double inverse_mass = compliance[ti[c]] + (walls ? 0.0 : compliance[tj[c]]);
+        if (inverse_mass > 0) viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
       }
       // vt is j's motion relative to i: the friction on i drags it along vt.
-      t.ft[c] += (std::min(viscous, coulomb) / speed) * vt;
+      const double scale = std::min(viscous, coulomb) / speed;
+      double* f = ft + 3 * c;
+      f[0] += scale * vx;
+      f[1] += scale * vy;
+      f[2] += scale * vz;
     }
   }
 
@@ -139,23 +165,46 @@ class ViscousCoulomb final : public Interaction {
   // branch is taken as R, within |gap|/2R of the mid-overlap point); 0 if its motion is imposed.
   void count_contacts(Context& ctx) {
     const auto& p = ctx.particles;
-    contacts_.assign(p.size(), 0);
-    auto count = [&](ContactTable& t, bool walls) {
+    const std::size_t np = p.size();
+    if (unit_compliance_.size() != np) {  // 1/m + R^2/I, constant per sphere
+      unit_compliance_.resize(np);
+      for (std::size_t i = 0; i < np; ++i)
+        unit_compliance_[i] = 1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i];
+    }
+    // Counted in parallel without atomics: each thread counts its share of the contacts into its
+    // own array, and the per-sphere sums of those integers do not depend on the thread count.
+    const std::size_t pair_count = ctx.pairs.size() + (acts_on_walls ? ctx.wall_contacts.size() : 0);
+    const int threads = pair_count > 4096 ? omp_get_max_threads() : 1;
+    contacts_.assign(static_cast<std::size_t>(threads) * np, 0);
+    auto count = [&](ContactTable& t, bool walls, int* n_contacts) {
       if (walls && !acts_on_walls) return;
       ContactBatch b{t, 0, t.size(), walls};
-      for (std::size_t c = 0; c < t.size(); ++c) {
-        if (t.gap[c] >= 0.0 || !frictional(ctx, b, c)) continue;
-        ++contacts_[t.i[c]];
-        if (!walls) ++contacts_[t.j[c]];
+      const double* gap = t.gap.data();
+      const Index* ti = t.i.data();
+      const Index* tj = t.j.data();
+      const bool every_contact = material_filter.empty() && !walls;
+      const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(t.size());
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t c = 0; c < n; ++c) {
+        if (gap[c] >= 0.0 || (!every_contact && !frictional(ctx, b, c))) continue;
+        ++n_contacts[ti[c]];
+        if (!walls) ++n_contacts[tj[c]];
       }
     };
-    count(ctx.pairs, false);
-    count(ctx.wall_contacts, true);
-    shared_compliance_.resize(p.size());
-    for (std::size_t i = 0; i < p.size(); ++i)
-      shared_compliance_[i] = p.is_fixed(static_cast<Index>(i)) || contacts_[i] == 0
-                                  ? 0.0
-                                  : contacts_[i] * (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]);
+    shared_compliance_.resize(np);
+    const std::ptrdiff_t n_spheres = static_cast<std::ptrdiff_t>(np);
+#pragma omp parallel num_threads(threads)
+    {
+      int* mine = contacts_.data() + static_cast<std::size_t>(omp_get_thread_num()) * np;
+      count(ctx.pairs, false, mine);
+      count(ctx.wall_contacts, true, mine);
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t i = 0; i < n_spheres; ++i) {
+        int z = 0;
+        for (int k = 0; k < threads; ++k) z += contacts_[static_cast<std::size_t>(k) * np + i];
+        shared_compliance_[i] = p.is_fixed(static_cast<Index>(i)) || z == 0 ? 0.0 : z * unit_compliance_[i];
+      }
+    }
     counted_step_ = ctx.step;
   }
 
@@ -164,6 +213,7 @@ class ViscousCoulomb final : public Interaction {
   int pair_slot_ = -1, wall_slot_ = -1;
   std::vector<int> contacts_;
   std::vector<double> shared_compliance_;  // z (1/m + R^2/I) per sphere, 1/kg (count_contacts)
+  std::vector<double> unit_compliance_;    // 1/m + R^2/I per sphere, 1/kg
   std::int64_t counted_step_ = -1;
 };
 

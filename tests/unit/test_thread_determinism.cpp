@@ -1,0 +1,85 @@
+// Results do not depend on the thread count: a wet periodic packing large enough for every
+// parallel loop (and the spatial sort) to engage, run with 1 and with 2 threads, bit for bit.
+#include "harness.hpp"
+
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+
+#include <random>
+
+using namespace granframe;
+
+namespace {
+
+// 17^3 = 4913 spheres of two sizes on a jittered cubic lattice of spacing 0.99 mm in a periodic
+// box: about 3 overlapping contacts and 13 candidate pairs per sphere (> 4096 contacts and >
+// 4096 particles, above the thresholds where the kernel and the laws go parallel), stirred with
+// random velocities and spins, bridges of fixed volume in every gap within reach.
+std::string packing_scene() {
+  constexpr int kSide = 17;
+  constexpr double kSpacing = 0.99e-3;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::string particles;
+  for (int i = 0; i < kSide; ++i)
+    for (int j = 0; j < kSide; ++j)
+      for (int k = 0; k < kSide; ++k) {
+        const double radius = (i + j + k) % 2 ? 0.5e-3 : 0.49e-3;
+        particles += fmt::format(
+            "  - add: {{position: [{:.9g}, {:.9g}, {:.9g}], radius: {}, velocity: [{:.6f}, {:.6f}, {:.6f}], "
+            "angular_velocity: [{:.3f}, {:.3f}, {:.3f}]}}\n",
+            kSpacing * (i + 0.5) + 2e-6 * u(rng), kSpacing * (j + 0.5) + 2e-6 * u(rng), kSpacing * (k + 0.5) + 2e-6 * u(rng),
+            radius, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng), 20 * u(rng), 20 * u(rng), 20 * u(rng));
+      }
+  const double length = kSide * kSpacing;
+  return fmt::format(R"(
+granframe: 1
+materials: {{glass: {{density: 2700}}}}
+domain: {{box: [[0, 0, 0], [{L:.9g}, {L:.9g}, {L:.9g}]], periodic: true}}
+neighbour: {{skin: 5.0e-5}}
+particles:
+{particles}integrator: {{type: velocity_verlet, dt: 1.0e-6}}
+interactions:
+  - {{type: elastic/linear, kn: 1000}}
+  - {{type: damping/normal_viscous, alpha_n: 0.8}}
+  - {{type: capillary/richefeu, kappa: 0.4}}
+  - {{type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4}}
+liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12}}
+run: {{steps: 1}}
+)", fmt::arg("L", length), fmt::arg("particles", particles));
+}
+
+struct State {
+  std::vector<GlobalId> id;
+  std::vector<Vec3> position, velocity, angular_velocity, force;
+  std::size_t active = 0;
+};
+
+State run_with(int threads, int steps) {
+  RunOptions options;
+  options.threads = threads;
+  auto t = testing::make_sim(packing_scene(), {}, options);
+  auto& sim = **t;
+  for (int s = 0; s < steps; ++s) sim.step();
+  const auto& p = sim.particles();
+  return {p.id, p.position, p.velocity, p.angular_velocity, p.force, sim.pairs().active_count()};
+}
+
+}  // namespace
+
+TEST_CASE("a wet periodic packing evolves bit for bit the same with 1 and 2 threads", "[threads][determinism]") {
+  constexpr int kSteps = 60;
+  const State one = run_with(1, kSteps);
+  const State two = run_with(2, kSteps);
+  // The scene must exercise the parallel paths: enough interacting pairs, and motion.
+  REQUIRE(one.id.size() == 4913);
+  REQUIRE(one.active > 4096);
+  REQUIRE(one.active == two.active);
+  REQUIRE(one.id == two.id);  // same spatial order
+  std::size_t differing = 0;
+  for (std::size_t k = 0; k < one.id.size(); ++k)
+    if (one.position[k] != two.position[k] || one.velocity[k] != two.velocity[k] ||
+        one.angular_velocity[k] != two.angular_velocity[k] || one.force[k] != two.force[k])
+      ++differing;
+  CHECK(differing == 0);  // exact equality: the gather sums in a fixed order, no atomics
+}
