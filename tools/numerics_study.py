@@ -98,7 +98,9 @@ class Run:
         os.makedirs(self.dir, exist_ok=True)
         self.scene = os.path.join(self.dir, "scene.yaml")
         with open(self.scene, "w") as f:
-            f.write(yaml)
+            # The study maps accuracy past the stability limits too: the contact-stability guard
+            # would stop those runs at their first contact (docs/guards.md), so it is off here.
+            f.write(yaml if "guards:" in yaml else yaml.rstrip("\n") + "\nguards: {contact_stability: false}\n")
         self.status = None
         self.compute_seconds = math.nan
         self.process_seconds = math.nan

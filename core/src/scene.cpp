@@ -756,7 +756,7 @@ class Loader {
       errors_.add(n, "output", "expected a map, found " + node_text(n));
       return;
     }
-    check_keys(n, "output", {"series_every", "flush_every_s", "checkpoint_every_s", "progress_every_s"});
+    check_keys(n, "output", {"series_every", "flush_every", "flush_every_s", "checkpoint_every_s", "progress_every_s"});
     auto real = [&](const char* key, double& out) {
       if (auto v = n[key]; v) {
         double d;
@@ -776,6 +776,14 @@ class Loader {
         errors_.add(v, "output.series_every", "expected a whole number of steps >= 1, found " + node_text(v));
       }
     }
+    if (auto v = n["flush_every"]; v) {
+      try {
+        s.output.flush_every = v.as<std::int64_t>();
+        if (s.output.flush_every < 0) throw std::range_error("");
+      } catch (...) {
+        errors_.add(v, "output.flush_every", "expected a whole number of steps >= 0 (0: by wall time only), found " + node_text(v));
+      }
+    }
   }
 
   void parse_guards(const YAML::Node& n, Scene& s) {
@@ -784,7 +792,8 @@ class Loader {
       errors_.add(n, "guards", "expected a map, found " + node_text(n));
       return;
     }
-    check_keys(n, "guards", {"check_every", "max_overlap_fraction", "energy_growth_factor", "energy_floor", "leave_domain"});
+    check_keys(n, "guards", {"check_every", "max_overlap_fraction", "energy_growth_factor", "energy_floor", "leave_domain",
+                             "contact_stability"});
     auto positive = [&](const char* key, double& out, bool allow_zero) {
       if (auto v = n[key]; v) {
         double d;
@@ -804,13 +813,17 @@ class Loader {
         errors_.add(v, "guards.check_every", "expected a whole number of steps >= 1, found " + node_text(v));
       }
     }
-    if (auto v = n["leave_domain"]; v) {
-      try {
-        s.guards.leave_domain = v.as<bool>();
-      } catch (...) {
-        errors_.add(v, "guards.leave_domain", "expected true or false, found " + node_text(v));
+    auto flag = [&](const char* key, bool& out) {
+      if (auto v = n[key]; v) {
+        try {
+          out = v.as<bool>();
+        } catch (...) {
+          errors_.add(v, std::string("guards.") + key, "expected true or false, found " + node_text(v));
+        }
       }
-    }
+    };
+    flag("leave_domain", s.guards.leave_domain);
+    flag("contact_stability", s.guards.contact_stability);
   }
 
   // Resolves "boundaries.0.pressure" against the parsed components of the scene.

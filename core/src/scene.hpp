@@ -96,6 +96,7 @@ struct StageSpec {
 struct OutputSpec {
   std::int64_t series_every = 100;  // steps between /series/ rows
   double flush_every_s = 10.0;      // wall seconds between HDF5 flushes
+  std::int64_t flush_every = 0;     // steps between HDF5 flushes as well (0: by wall time only)
   double checkpoint_every_s = 600.0;
   double progress_every_s = 2.0;
 };
@@ -107,6 +108,7 @@ struct GuardSpec {
   double energy_growth_factor = 1e4;   // kinetic energy jump within one check window
   double energy_floor = 0.0;           // J: below this no growth is judged (default: automatic)
   bool leave_domain = true;            // stop when a particle leaves an explicit box
+  bool contact_stability = true;       // stop when a contact oscillates beyond the integrator's limit
 };
 
 struct Scene {

@@ -28,6 +28,12 @@ class Beeman final : public Integrator {
   }
   void configure(const Params& p) override { dt_ = p.real("dt"); }
   double dt() const override { return dt_; }
+  // tools/integrator_limits.py: the predicted velocity sees a new force 11/6-fold.
+  double viscous_rate_limit() const override { return 0.39; }
+  double stable_omega_dt(double damping_ratio) const override {
+    static constexpr DampedLimits kLimits{2.0, 1.447, 1.077, 0.835, 0.672, 0.559, 0.477, 0.415, 0.366, 0.328, 0.297};
+    return damped_limit(kLimits, damping_ratio);  // tools/integrator_limits.py
+  }
   void setup(Context& ctx) override {
     auto& p = ctx.particles;
     acceleration_slot_ = register_vector_field(p, "beeman_acceleration");

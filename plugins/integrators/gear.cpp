@@ -34,6 +34,15 @@ constexpr std::array<Coefficients, 3> kCorrector{{
 // from the amplification matrix (docs/numerics.md). Undamped, order 4 slowly gains energy at
 // every dt and order 5 is stable up to 0.31.
 constexpr std::array<double, 3> kStableOmegaDt{0.26, 0.14, 0.08};
+// tools/integrator_limits.py: omega0·dt with growth under 1 % per step at alpha_n = 0 ... 1 (the
+// contact-stability guard's limit; undamped, order 4 grows slowly at any dt), and the viscous
+// rate·dt whose predicted velocity never reverses.
+constexpr std::array<DampedLimits, 3> kDampedOmegaDt{{
+    {1.419, 1.100, 0.866, 0.697, 0.576, 0.487, 0.419, 0.368, 0.326, 0.293, 0.266},
+    {0.940, 0.748, 0.551, 0.424, 0.341, 0.282, 0.240, 0.209, 0.184, 0.165, 0.149},
+    {0.806, 0.505, 0.342, 0.251, 0.196, 0.160, 0.135, 0.116, 0.102, 0.091, 0.082},
+}};
+constexpr std::array<double, 3> kViscousRateLimit{0.36, 0.21, 0.12};
 
 class Gear final : public Integrator {
  public:
@@ -56,6 +65,10 @@ class Gear final : public Integrator {
     order_ = order;
   }
   double dt() const override { return dt_; }
+  double stable_omega_dt(double damping_ratio) const override {
+    return damped_limit(kDampedOmegaDt[order_ - 3], damping_ratio);
+  }
+  double viscous_rate_limit() const override { return kViscousRateLimit[order_ - 3]; }
   void setup(Context& ctx) override {
     auto& p = ctx.particles;
     // Derivatives 2..order of position and 1..order-1 of omega (i.e. 2..order of the angle).

@@ -3,6 +3,9 @@
 #pragma once
 #include <granframe/plugin.hpp>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -27,5 +30,18 @@ StiffestContact stiffest_contact(const Context& ctx);
 // (docs/numerics.md tabulates it; the integrator cannot see alpha_n, so it takes the worst case).
 void advise_linear_contact(const Context& ctx, const std::string& source, const std::string& scheme, double factor,
                            std::vector<TimestepBound>& out);
+
+// A scheme's stability limit omega0·dt on the linear spring-dashpot, tabulated at damping
+// ratios 0, 0.1, ..., 1 by tools/integrator_limits.py (growth under 1 % per step), linear in
+// between; beyond alpha_n = 1 it falls as velocity Verlet's 2 / (sqrt(1 + alpha^2) + alpha), where the
+// damping rate 2 alpha_n omega0 sets the limit.
+using DampedLimits = std::array<double, 11>;
+inline double damped_limit(const DampedLimits& table, double damping_ratio) {
+  if (damping_ratio >= 1.0)
+    return table[10] * (std::sqrt(2.0) + 1.0) / (std::sqrt(1.0 + damping_ratio * damping_ratio) + damping_ratio);
+  const double at = 10.0 * std::max(0.0, damping_ratio);
+  const int k = std::min(9, static_cast<int>(at));
+  return table[k] + (at - k) * (table[k + 1] - table[k]);
+}
 
 }  // namespace granframe::integrators

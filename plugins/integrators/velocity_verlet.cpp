@@ -23,6 +23,12 @@ class VelocityVerlet final : public Integrator {
     predicted_ = p.string("velocity_estimate") == "predicted";
   }
   double dt() const override { return dt_; }
+  // tools/integrator_limits.py: predicted velocities feed a viscous force back 1.5-fold.
+  double viscous_rate_limit() const override { return predicted_ ? 0.66 : 1.0; }
+  double stable_omega_dt(double damping_ratio) const override {
+    static constexpr DampedLimits kPredicted{2.0, 1.642, 1.358, 1.137, 0.966, 0.833, 0.728, 0.645, 0.577, 0.522, 0.475};
+    return predicted_ ? damped_limit(kPredicted, damping_ratio) : Integrator::stable_omega_dt(damping_ratio);
+  }
   // half_step: the damping law's own bound 2/omega0 (sqrt(1 + alpha^2) - alpha) is this scheme's
   // exact limit. predicted feeds back dt·a into the damping force and is less stable: at
   // alpha_n = 0.8 it diverges from omega0·dt = 0.57 on, not 0.96 (docs/numerics.md).

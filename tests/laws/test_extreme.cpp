@@ -209,13 +209,21 @@ TEST_CASE("every integrator bounces a 1e9 N/m contact at its resolved step with 
   }
 }
 
-TEST_CASE("a dt forced far beyond the stable bound is stopped by the energy guard with exit status 3", "[extreme]") {
-  // kn = 1e9 at dt = 1e-6 (25x the bound) with --force: the first contact step multiplies the
-  // kinetic energy by ~2e6 within the first guard window (10 steps).
+TEST_CASE("a dt forced far beyond the stable bound is stopped at the first contact step with exit status 3", "[extreme]") {
+  // kn = 1e9 at dt = 1e-6 (25x the bound) with --force: omega0 dt = sqrt(1e9 / 7.07e-7) 1e-6 =
+  // 37.6, far beyond velocity Verlet's undamped limit 2; the contact-stability guard names the
+  // pair at the step the spheres touch. Without that guard the energy guard still stops it: the
+  // first contact step multiplies the kinetic energy by ~2e6 within the first window (10 steps).
   const std::string yaml = Pair{.kn = 1e9, .dt = 1e-6, .steps = 400}.yaml();
   const Result r = attempt(yaml, pair_energy(1e9), /*force=*/true);
   REQUIRE(r.outcome == Outcome::stopped);
-  CHECK_THAT(r.message, Catch::Contains("kinetic energy grew") && Catch::Contains("suggested time step"));
+  CHECK_THAT(r.message, Catch::Contains("omega0 dt = 37.6") && Catch::Contains("at step 1") &&
+                            Catch::Contains("suggested time step"));
+  const Result energy_only =
+      attempt(Pair{.kn = 1e9, .dt = 1e-6, .steps = 400, .extra = "guards: {contact_stability: false}"}.yaml(),
+              pair_energy(1e9), /*force=*/true);
+  REQUIRE(energy_only.outcome == Outcome::stopped);
+  CHECK_THAT(energy_only.message, Catch::Contains("kinetic energy grew") && Catch::Contains("suggested time step"));
   // The same through run(): exit status 3, not a crash.
   const auto dir = std::filesystem::temp_directory_path() / "granframe_extreme_forced";
   std::filesystem::remove_all(dir);
@@ -227,17 +235,56 @@ TEST_CASE("a dt forced far beyond the stable bound is stopped by the energy guar
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("a dt forced 2.5x beyond the stable bound must not gain energy unnoticed (guard gap, open)",
-          "[extreme][!mayfail]") {
-  // EXPOSES A GAP (reported to the lead; [!mayfail] keeps CI green until the guard is tightened):
-  // kn = 1e7, alpha_n = 0.3 at dt = 1e-6 with --force (bound 3.96e-7 s). Velocity Verlet is
-  // unstable on the contact (omega0 dt = 3.8 > 1.49), but the contact lasts only a few steps:
-  // the pair leaves with 237 times the kinetic energy it came with, and no guard fires (the
-  // energy guard wants a 1e4-fold growth within 10 steps; the overlap stays ~1e-7 m). The
-  // outcome should be a stop (energy growth without a source), as at kn = 1e9.
+TEST_CASE("a dt forced 2.5x beyond the stable bound is stopped before a short collision gains energy", "[extreme]") {
+  // kn = 1e7, alpha_n = 0.3 at dt = 1e-6 with --force (bound 3.96e-7 s): omega0 dt = 3.8 > 2.
+  // The contact lasts only a few steps: unguarded, the pair left with 237 times the kinetic
+  // energy it came with and the energy guard (1e4-fold within 10 steps) never fired. The
+  // contact-stability guard checks every step once the lightest pair could be beyond the limit.
   const Result r = attempt(Pair{.kn = 1e7, .dt = 1e-6, .steps = 400}.yaml(), pair_energy(1e7), /*force=*/true);
   INFO("outcome " << name(r.outcome) << ", E_end / E_start = " << r.energy_end / r.energy_start);
-  CHECK(r.outcome == Outcome::stopped);
+  REQUIRE(r.outcome == Outcome::stopped);
+  CHECK_THAT(r.message, Catch::Contains("omega0 dt = 3.76") && Catch::Contains("beyond 1.49"));
+  // At the advisor's own bound the guard stays silent (omega0 dt = 1.49 < 2): no false alarm.
+  const Result at_bound = attempt(Pair{.kn = 1e7, .dt = 3.9e-7, .steps = 1000}.yaml(), pair_energy(1e7));
+  CHECK(at_bound.outcome == Outcome::ran);
+}
+
+TEST_CASE("gear order 5 forced to 10 steps per damped contact is stopped, not returned with energy gained", "[extreme]") {
+  // At alpha_n = 0.8 the contact lasts pi / (omega0 sqrt(1 - 0.64)) = 10 steps for omega0 dt =
+  // 0.188, beyond Gear 5's damped limit 0.102 (tools/integrator_limits.py): unguarded the pair
+  // left with e = 3.9 (docs/numerics.md, table a).
+  const double omega0 = std::sqrt(1000 / (kMass / 2));
+  const double dt = std::numbers::pi * std::sqrt(1 - 0.64) / 10 / omega0;
+  const Result r = attempt(Pair{.alpha = 0.8, .dt = dt, .steps = 200, .integrator = "type: gear"}.yaml(), pair_energy(1000),
+                           /*force=*/true);
+  REQUIRE(r.outcome == Outcome::stopped);
+  CHECK_THAT(r.message, Catch::Contains("omega0 dt = 0.188") && Catch::Contains("beyond 0.102"));
+}
+
+TEST_CASE("the guard's damped limits agree with the advisor's worst-case bounds at alpha_n = 1", "[extreme]") {
+  // Two tables written independently: the advisor's factors at alpha_n = 1 (integrator plugins'
+  // advise_timestep) and the guard's interpolated limits. At alpha_n = 0 the symplectic schemes
+  // reach 2 and Gear stays below it.
+  struct Expected {
+    const char* integrator;
+    double at_zero, at_one;
+  };
+  for (const Expected& e : {Expected{"type: velocity_verlet", 2.0, 0.828}, Expected{"type: symplectic_euler", 2.0, 0.828},
+                            Expected{"type: velocity_verlet, velocity_estimate: predicted", 2.0, 0.47},
+                            Expected{"type: beeman", 2.0, 0.29}, Expected{"type: gear, order: 3", 1.419, 0.26},
+                            Expected{"type: gear, order: 4", 0.94, 0.14}, Expected{"type: gear", 0.806, 0.08}}) {
+    INFO(e.integrator);
+    auto t = testing::make_sim(Pair{.integrator = e.integrator}.yaml());
+    const auto* integrator = (**t).context().integrator;
+    REQUIRE(integrator != nullptr);
+    CHECK(integrator->stable_omega_dt(0.0) == Approx(e.at_zero).epsilon(0.01));
+    // The guard tolerates 1 % growth per step where the advisor tolerates none: Gear 4, whose
+    // spectral radius rises slowest past 1, differs most (0.149 against 0.14).
+    CHECK(integrator->stable_omega_dt(1.0) == Approx(e.at_one).epsilon(0.07));
+    // Overdamped: the damping rate sets the limit, 2 / (sqrt(1 + alpha^2) + alpha) times a constant.
+    CHECK(integrator->stable_omega_dt(2.0) ==
+          Approx(integrator->stable_omega_dt(1.0) * (std::sqrt(2.0) + 1) / (std::sqrt(5.0) + 2)).epsilon(0.01));
+  }
 }
 
 TEST_CASE("a size ratio of 1:20 bounces with the reduced-mass restitution and holds a bridge at kappa sqrt(Ri Rj)/kn",
@@ -478,7 +525,13 @@ run: {{steps: 400}}
 namespace {
 // Zigzags (reversals of the step-to-step change) of the sliding velocity at the contact point
 // while an oblique 1 mm pair with the paper's friction is in contact (as in the test above).
-int sliding_zigzags(const std::string& integrator) {
+struct Sliding {
+  int zigzags = 0;         // sign changes of the sliding velocity's increments while in contact
+  int late_zigzags = 0;    // the same from step 60 on, once any start-up transient is over
+  double final_speed = 0;  // sliding speed of the contact point after the collision (m/s)
+};
+
+Sliding sliding_through_collision(const std::string& integrator) {
   const std::string yaml = fmt::format(R"(
 granframe: 1
 materials: {{glass: {{density: 2700}}}}
@@ -495,44 +548,60 @@ run: {{steps: 400}}
   auto t = testing::make_sim(yaml);
   auto& sim = **t;
   const auto& p = sim.particles();
+  auto sliding_velocity = [&] {
+    return p.velocity[1][1] - p.velocity[0][1] - kRadius * (p.angular_velocity[1][2] + p.angular_velocity[0][2]);
+  };
   std::vector<double> sliding;
+  std::vector<int> at_step;
   for (int k = 0; k < 400; ++k) {
     sim.step();
     REQUIRE(p.velocity[0].allFinite());
-    if (sim.pairs().active[0])
-      sliding.push_back(p.velocity[1][1] - p.velocity[0][1] - kRadius * (p.angular_velocity[1][2] + p.angular_velocity[0][2]));
+    if (sim.pairs().active[0]) {
+      sliding.push_back(sliding_velocity());
+      at_step.push_back(k);
+    }
   }
-  int zigzags = 0;
+  Sliding out;
   for (std::size_t k = 2; k < sliding.size(); ++k)
-    if ((sliding[k] - sliding[k - 1]) * (sliding[k - 1] - sliding[k - 2]) < 0) ++zigzags;
-  return zigzags;
+    if ((sliding[k] - sliding[k - 1]) * (sliding[k - 1] - sliding[k - 2]) < 0) {
+      ++out.zigzags;
+      if (at_step[k] >= 60) ++out.late_zigzags;
+    }
+  out.final_speed = std::abs(sliding_velocity());
+  return out;
 }
 }  // namespace
 
-TEST_CASE("the limited viscous friction stops sliding cleanly with half-step Verlet and symplectic Euler",
+TEST_CASE("the limited viscous friction stops sliding cleanly with half-step and predicted Verlet and symplectic Euler",
           "[extreme][friction]") {
-  // Both schemes hand the next force evaluation v + dt F/m (symplectic Euler is the leapfrog of
-  // half-step Verlet): exactly what the limiter assumes when it caps the force at the one that
-  // stops the sliding within the step.
-  for (const char* integrator : {"type: velocity_verlet", "type: symplectic_euler"}) {
+  // The limiter caps the viscous force at rate_limit mt |vt| / dt with the integrator's
+  // viscous_rate_limit (tools/integrator_limits.py): 1 for half-step Verlet and symplectic Euler,
+  // which hand the next force v + dt F/m (the cap stops the sliding within the step); 0.66 for
+  // predicted velocities, which hand it v + 1.5 dt F/m. With the plain 1 the predicted scheme
+  // overshot every step (46 zigzags here). Two turning points are the physics: sliding stops, the
+  // contact rolls, the normal force relaxes.
+  for (const char* integrator : {"type: velocity_verlet", "type: symplectic_euler",
+                                 "type: velocity_verlet, velocity_estimate: predicted"}) {
     INFO(integrator);
-    CHECK(sliding_zigzags(integrator) <= 3);
+    CHECK(sliding_through_collision(integrator).zigzags <= 3);
   }
 }
 
-TEST_CASE("the limited viscous friction should stop sliding with the predicted-velocity schemes too (open)",
-          "[extreme][friction][!mayfail]") {
-  // EXPOSES AN INTERPLAY (reported; [!mayfail] until the friction limiter knows the scheme):
-  // friction/viscous_coulomb's limiter caps the viscous force at m_t |v_t| / dt, the force that
-  // stops the sliding if the next force evaluation sees v + dt F/m. Velocity Verlet with
-  // velocity_estimate: predicted hands it v + 1.5 dt F/m, Beeman v + 11/6 dt F/m, Gear order 5
-  // v + 2.64 dt F/m (order 3: 1.92): each step overshoots, and the sliding velocity zigzags every
-  // step (46, 56, 56, 52 zigzags here against 2 with half-step Verlet), held only by the Coulomb cap
-  // — at ~1e-3 m/s for Beeman and Gear where half-step Verlet rolls at 1e-5 m/s. In the 8000-sphere
-  // packing this puts gear order 5's mean pressure 6-9 % off at any dt (docs/numerics.md).
-  for (const char* integrator : {"type: velocity_verlet, velocity_estimate: predicted", "type: beeman",
-                                 "type: gear, order: 3", "type: gear"}) {
+TEST_CASE("with Beeman and Gear the limited viscous friction settles after a start-up transient to the rolling of Verlet",
+          "[extreme][friction]") {
+  // Multistep predictors extrapolate the force history: the Coulomb-capped friction of a contact
+  // born sliding, whose cap grows with the normal force step by step, excites their parasitic
+  // mode for 25 (Beeman) to 58 (Gear 5) steps. Capped at their viscous_rate_limit (0.39 to 0.12)
+  // the oscillation dies out; with the plain mt |vt| / dt it never did (52-56 zigzags over the
+  // whole contact, sliding held by the Coulomb cap at ~1e-3 m/s instead of ~1e-5 m/s). The pair
+  // then leaves rolling like half-step Verlet's: within 15 % (measured: 4-8 %).
+  const double reference = sliding_through_collision("type: velocity_verlet").final_speed;
+  REQUIRE(reference > 0);
+  REQUIRE(reference < 1e-4);
+  for (const char* integrator : {"type: beeman", "type: gear, order: 3", "type: gear, order: 4", "type: gear"}) {
     INFO(integrator);
-    CHECK(sliding_zigzags(integrator) <= 3);
+    const Sliding s = sliding_through_collision(integrator);
+    CHECK(s.late_zigzags <= 3);
+    CHECK(s.final_speed == Approx(reference).epsilon(0.15));
   }
 }

@@ -81,11 +81,31 @@ guards: {max_overlap_fraction: 1000}
 run: {time: 0.1}
 )", true);
   CHECK(s.status == kExitUnstable);
-  const bool named = s.reason.find("kinetic energy grew") != std::string::npos || s.reason.find("non-finite") != std::string::npos;
-  CHECK(named);
+  // omega0 dt = 5.6 > 2: the contact-stability guard names the first unstable contact.
+  CHECK(s.reason.find("beyond the integrator's stability limit") != std::string::npos);
   // pi/omega0/20 = 4.18e-6 s (20 steps per contact) is tighter than half of 2/omega0 = 5.3e-5 s.
   CHECK(s.report.find("suggested time step <= 4.18e-06") != std::string::npos);
   INFO(s.report);
+}
+
+TEST_CASE("without the contact-stability guard the energy guard stops the same blow-up", "[guards]") {
+  const auto s = run_until_stopped(R"(
+granframe: 1
+materials: {glass: {density: 2700}}
+domain: {box: [[0, 0, 0], [0.003, 0.003, 0.003]], periodic: true}
+particles:
+  - {generate: lattice, diameter: 0.001, spacing: 0.001, material: glass, random_velocity: 0.01,
+     region: {box: [[0, 0, 0], [0.003, 0.003, 0.003]]}}
+integrator: {type: velocity_verlet, dt: 1.5e-4}
+interactions:
+  - {type: elastic/linear, kn: 1000}
+guards: {max_overlap_fraction: 1000, contact_stability: false}
+run: {time: 0.1}
+)", true);
+  CHECK(s.status == kExitUnstable);
+  const bool named = s.reason.find("kinetic energy grew") != std::string::npos || s.reason.find("non-finite") != std::string::npos;
+  CHECK(named);
+  CHECK(s.report.find("suggested time step <= 4.18e-06") != std::string::npos);
 }
 
 TEST_CASE("a particle leaving an explicit box stops the run", "[guards]") {

@@ -77,3 +77,19 @@ stages:
   CHECK(pos[0] == Approx(0.01 * 25e-6));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("a stage that sets the integrator's dt moves the clock by that dt, and the next stage restores it",
+          "[stages]") {
+  // 10 steps of 1e-6 s, 10 of 4e-6 s, 10 of 1e-6 s again: t = 6e-5 s; the free sphere has moved
+  // 0.01 m/s * 6e-5 s. With the clock stuck at the first dt, t would read 3e-5 s.
+  auto t = testing::make_sim(std::string(kBase) + R"(
+stages:
+  - {name: fine, until: {steps: 10}}
+  - {name: coarse, set: {integrator.dt: 4.0e-6}, until: {steps: 10}}
+  - {name: fine_again, until: {steps: 10}}
+)");
+  REQUIRE((*t)->run_stages() == kExitOk);
+  CHECK((*t)->context().time == Approx(6e-5).epsilon(1e-12));
+  CHECK((*t)->context().dt == 1e-6);
+  CHECK((*t)->particles().position[0][0] == Approx(0.01 * 6e-5).epsilon(1e-12));
+}

@@ -10,6 +10,7 @@
 
 #include <spdlog/logger.h>
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -111,6 +112,9 @@ struct Context {
   std::string scene_dir;  // folder of the scene file: relative paths in a scene start here
   // The scene's contact laws in stack order (a sub-law may look up the ones before it).
   std::span<class Interaction* const> interactions;
+  // The scene's integrator: laws that limit themselves to what the scheme can integrate
+  // (viscous friction) ask it how (Integrator::viscous_rate_limit).
+  const class Integrator* integrator = nullptr;
 
   int material_index(const std::string& name) const {
     for (std::size_t m = 0; m < materials.size(); ++m)
@@ -153,6 +157,18 @@ class Component {
 class Integrator : public Component {
  public:
   virtual double dt() const = 0;
+  // Largest omega0·dt of a linear spring-dashpot contact (damping ratio alpha_n) this scheme
+  // integrates without growth (spectral radius under 1.01 per step): the kernel's
+  // contact-stability guard stops a run whose actual contacts go beyond it (docs/guards.md).
+  // Default: half-step velocity Verlet's exact limit 2 (sqrt(1 + alpha^2) - alpha).
+  virtual double stable_omega_dt(double damping_ratio) const {
+    return 2.0 * (std::sqrt(1.0 + damping_ratio * damping_ratio) - damping_ratio);
+  }
+  // Largest rate·dt of a viscous force F = -m·rate·v for which the velocity the next force
+  // evaluation sees decays without reversing (and fastest): 1 for half-step Verlet and
+  // symplectic Euler, less for schemes that feed the force back through predicted velocities.
+  // Viscous friction caps itself at it (tools/integrator_limits.py derives the values).
+  virtual double viscous_rate_limit() const { return 1.0; }
 };
 
 // A contact law or sub-law. The kernel fills the geometry columns, then calls compute() on
@@ -165,6 +181,9 @@ class Interaction : public Component {
   // The linear normal stiffness this law contributes (N/m), 0 if none: damping laws and
   // time-step advice read it from the laws before them in the stack.
   virtual double normal_stiffness() const { return 0.0; }
+  // The fraction of critical damping this law adds to the normal contact (0 if none): the
+  // contact-stability guard asks the integrator for its limit at this damping.
+  virtual double normal_damping_ratio() const { return 0.0; }
   // Whether this law acts on particle-wall contacts by default (`walls:` overrides).
   virtual bool default_walls() const { return true; }
   // Liquid-bridge laws only: the gap (m) beyond which a bridge holding `volume` (m^3) between
