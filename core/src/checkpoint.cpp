@@ -145,6 +145,12 @@ void read_particles(h5::Group pg, ParticleStore& p, bool full_state) {
 }  // namespace
 
 void Simulation::write_checkpoint(const std::string& path) {
+  // Results first: the file on disk then holds every row up to the checkpoint, so a resume after
+  // a SIGKILL continues it without a gap.
+  if (results_) {
+    results_->flush();
+    last_flush_ = std::chrono::steady_clock::now();
+  }
   const std::string tmp = path + ".tmp";
   {
     h5::File f = h5::File::create(tmp);
@@ -258,14 +264,18 @@ void Simulation::load_checkpoint_state(const std::string& path) {
 
 void Simulation::open_results_for_resume() {
   const std::string path = output_dir() + "/results.h5";
-  if (std::filesystem::exists(path)) {
+  // A live file left by a killed run is the newest state; then the last closed file.
+  for (const std::string& from : {Results::live_path_for(path), path}) {
+    if (!std::filesystem::exists(from)) continue;
     try {
-      results_ = std::make_unique<Results>(path, ctx_->step);
+      results_ = std::make_unique<Results>(path, ctx_->step, from);
+      if (from != path) log_->info("continuing {}, left by an interrupted run", from);
       return;
     } catch (const std::exception& e) {
-      log_->warn("{} cannot be continued ({}); writing a new results file", path, e.what());
+      log_->warn("{} cannot be continued ({})", from, e.what());
     }
   }
+  log_->warn("writing a new results file {}", path);
   results_ = std::make_unique<Results>(path);
 }
 

@@ -160,6 +160,28 @@ void require_numeric(hid_t file_type, hid_t where, const std::string& what) {
                              " of " + file_name(where));
 }
 
+// The existing dataset `name` if it has exactly these dims and this file type, else none.
+Handle open_same_shape(const Group& g, hid_t loc, const std::string& name, const Dims& dims,
+                       hid_t file_type) {
+  if (!g.exists(name)) return {};
+  Handle ds(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), T::dataset);  // fails on a group: fine
+  if (!ds.valid()) {
+    H5Eclear2(H5E_DEFAULT);
+    return {};
+  }
+  Handle type(H5Dget_type(ds.id()), T::datatype);
+  Handle space(H5Dget_space(ds.id()), T::dataspace);
+  if (!type.valid() || !space.valid() || H5Tequal(type.id(), file_type) <= 0) return {};
+  const H5S_class_t cls = H5Sget_simple_extent_type(space.id());
+  if (dims.empty()) return cls == H5S_SCALAR ? std::move(ds) : Handle();
+  if (cls != H5S_SIMPLE || H5Sget_simple_extent_ndims(space.id()) != static_cast<int>(dims.size())) return {};
+  std::vector<hsize_t> have(dims.size());
+  H5Sget_simple_extent_dims(space.id(), have.data(), nullptr);
+  for (std::size_t k = 0; k < dims.size(); ++k)
+    if (have[k] != dims[k]) return {};
+  return ds;
+}
+
 template <class V>
 void write_array(hid_t loc, Group& g, const std::string& name, std::span<const V> data,
                  const Dims& dims, hid_t mem_type, hid_t file_type) {
@@ -168,6 +190,15 @@ void write_array(hid_t loc, Group& g, const std::string& name, std::span<const V
   if (n != data.size())
     throw std::invalid_argument("HDF5: dataset " + q(name) + ": dims hold " + std::to_string(n) +
                                 " elements but " + std::to_string(data.size()) + " were given");
+  // Same shape and type: overwrite in place. Unlinking would free the old blocks, and HDF5 may
+  // hand them to new raw data before the next flush while the file on disk still points at
+  // them: after a SIGKILL the last flushed state would then read garbage (or not open).
+  if (Handle same = open_same_shape(g, loc, name, dims, file_type); same.valid()) {
+    if (n > 0)
+      ok(H5Dwrite(same.id(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), loc,
+         "cannot write dataset " + q(name));
+    return;
+  }
   g.remove(name);
   Handle space = make_space(dims, loc, name);
   Handle lcpl = intermediate_lcpl(loc);
@@ -632,6 +663,24 @@ Group File::root() {
 void File::flush() {
   silence_library_errors();
   if (H5Fflush(h_.id(), H5F_SCOPE_GLOBAL) < 0) fail_file("cannot flush", path_);
+}
+
+void File::keep_metadata_until_flush() {
+  silence_library_errors();
+  H5AC_cache_config_t config;
+  config.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  if (H5Fget_mdc_config(h_.id(), &config) < 0) fail_file("cannot read the metadata cache settings of", path_);
+  // Adaptive resizing shrinks the cache and writes dirty entries out between flushes (an
+  // inconsistent file on disk if the process dies then); a fixed 64 MiB never fills in a run.
+  // Evictions stay enabled so that a run with more metadata than that degrades, not fails.
+  config.set_initial_size = true;
+  config.initial_size = config.max_size = std::size_t{64} << 20;
+  config.min_size = std::size_t{1} << 20;
+  config.incr_mode = H5C_incr__off;
+  config.flash_incr_mode = H5C_flash_incr__off;
+  config.decr_mode = H5C_decr__off;
+  config.min_clean_fraction = 0.0;
+  if (H5Fset_mdc_config(h_.id(), &config) < 0) fail_file("cannot set the metadata cache of", path_);
 }
 
 void File::close() {

@@ -113,15 +113,18 @@ int cmd_analyze(PluginLoader& loader, Registry& registry, std::shared_ptr<spdlog
                 const std::string& out_path, const std::vector<std::string>& overrides) {
   const bool same_file = out_path.empty() || std::filesystem::equivalent(out_path, results_path);
   std::unique_ptr<Results> out;
-  std::unique_ptr<Results> separate_input;
+  // A separate input is only read (it may be read-only, or the live file of a killed run).
+  h5::File separate_input;
+  h5::Group separate_root;
   if (same_file) {
     out = std::make_unique<Results>(results_path, std::numeric_limits<std::int64_t>::max());
   } else {
-    separate_input = std::make_unique<Results>(results_path, std::numeric_limits<std::int64_t>::max());
+    separate_input = h5::File::open(results_path, false);
+    separate_root = separate_input.root();
     out = std::make_unique<Results>(out_path);
     out->set_meta({{"analysis_of", results_path}}, {});
   }
-  h5::Group& input = same_file ? out->root() : separate_input->root();
+  h5::Group& input = same_file ? out->root() : separate_root;
   std::string text;
   std::string label = scene_file;
   if (!scene_file.empty()) {

@@ -9,15 +9,23 @@
 
 namespace granframe {
 
+// Never half-overwritten (docs/output.md): the file is written as PATH.tmp and renamed to PATH by
+// close(), so PATH is always a complete, closed file (the previous run's until this one closes).
+// flush() makes PATH.tmp readable up to that point, which is what a SIGKILL leaves, and rewrites
+// the ParaView index PATH-without-.h5 + ".xdmf" (results.xdmf) beside it, via a rename too.
 class Results {
  public:
   explicit Results(const std::string& path);
-  // Opens an existing results file to continue it; rows of /series/ after `last_step` (written
-  // after the checkpoint a run resumes from) are dropped.
-  Results(const std::string& path, std::int64_t last_step);
+  // Continues an existing results file: `from` (default PATH; PATH.tmp for what a killed run
+  // left) is copied to PATH.tmp unless it is PATH.tmp itself, and rows of /series/ after
+  // `last_step` (written after the checkpoint a run resumes from) are dropped.
+  Results(const std::string& path, std::int64_t last_step, const std::string& from = "");
   ~Results();
   h5::Group& root() { return root_; }
-  const std::string& path() const { return file_.path(); }
+  const std::string& path() const { return path_; }
+  const std::string& live_path() const { return live_path_; }
+  static std::string live_path_for(const std::string& path) { return path + ".tmp"; }
+  static std::string xdmf_path_for(const std::string& path);
 
   void set_meta(const std::map<std::string, std::string>& text, const std::map<std::string, std::int64_t>& ints);
   // One row of /series/: a quantity first seen late is padded with NaN so rows line up.
@@ -30,6 +38,9 @@ class Results {
   void close();
 
  private:
+  void open_live();
+  std::string xdmf_text(const std::string& h5_file_name);
+  std::string path_, live_path_;
   h5::File file_;
   h5::Group root_;
   h5::Group series_group_;

@@ -23,18 +23,46 @@ void read_results_snapshot(const std::filesystem::path& path, const std::string&
   } catch (const std::exception& e) {
     throw UsageError(fmt::format("particles: file '{}' is not a readable HDF5 file ({})", path.string(), e.what()));
   }
-  h5::Group root = f.root();
+  h5::Group root;
+  try {
+    root = f.root();
+  } catch (const std::exception& e) {
+    throw UsageError(fmt::format("particles: file '{}' is not a readable HDF5 file ({})", path.string(), e.what()));
+  }
   if (!root.exists("snapshots")) throw UsageError(fmt::format("particles: '{}' has no /snapshots group", path.string()));
   h5::Group snaps = root.open_group("snapshots");
   auto names = snaps.children();
   if (names.empty()) throw UsageError(fmt::format("particles: '{}' has no snapshot", path.string()));
   std::string name = names.back();
   if (which != "last") {
-    name = snapshot_name(std::stoll(which));
+    std::int64_t step = -1;
+    std::size_t used = 0;
+    try {
+      step = std::stoll(which, &used);
+    } catch (const std::exception&) {
+    }
+    if (step < 0 || used != which.size())
+      throw UsageError(fmt::format("particles: snapshot: expected 'last' or a step number, found '{}'", which));
+    name = snapshot_name(step);
     if (!snaps.exists(name)) throw UsageError(fmt::format("particles: '{}' has no snapshot at step {}", path.string(), which));
   }
-  h5::Group pg = snaps.open_group(name + "/particles");
-  const auto x = pg.read_double("position"), r = pg.read_double("radius"), v = pg.read_double("velocity");
+  // A damaged or foreign file: every read error and every inconsistent size is a usage error.
+  std::vector<double> x, r, v;
+  try {
+    h5::Group pg = snaps.open_group(name + "/particles");
+    x = pg.read_double("position");
+    r = pg.read_double("radius");
+    v = pg.read_double("velocity");
+  } catch (const std::exception& e) {
+    throw UsageError(fmt::format("particles: '{}' snapshot {} cannot be read ({})", path.string(), name, e.what()));
+  }
+  if (x.size() != 3 * r.size() || v.size() != 3 * r.size())
+    throw UsageError(fmt::format("particles: '{}' snapshot {}: position holds {} spheres, radius {}, velocity {}", path.string(),
+                                 name, x.size() / 3, r.size(), v.size() / 3));
+  for (std::size_t k = 0; k < r.size(); ++k)
+    if (!(r[k] > 0) || !std::isfinite(r[k]) || !std::isfinite(x[3 * k]) || !std::isfinite(x[3 * k + 1]) || !std::isfinite(x[3 * k + 2]))
+      throw UsageError(fmt::format("particles: '{}' snapshot {}: sphere {} has radius {} at ({}, {}, {})", path.string(), name, k,
+                                   r[k], x[3 * k], x[3 * k + 1], x[3 * k + 2]));
   for (std::size_t k = 0; k < r.size(); ++k) {
     const Vec3 vel = keep_velocity ? Vec3(v[3 * k], v[3 * k + 1], v[3 * k + 2]) : v0;
     ctx.particles.add(scale * Vec3(x[3 * k], x[3 * k + 1], x[3 * k + 2]), scale * r[k], density, mat, vel);

@@ -4,6 +4,10 @@
 
 namespace granframe::generators {
 
+// Largest number of spheres one source may make: beyond it a scene is refused up front (exit 2)
+// rather than left to exhaust memory.
+inline constexpr std::size_t kMaxGeneratedSpheres = 1000000000;
+
 // Common parameters: material and initial velocity.
 int material_of(const Context& ctx, const std::string& name);
 

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace granframe::generators {
@@ -28,10 +29,18 @@ void LatticeGenerator::generate(Context& ctx) {
   const int mat = material_of(ctx, params_.string("material"));
   const double density = ctx.materials[mat].density;
   const Vec3 size = region[1] - region[0];
-  int n[3];
-  for (int k = 0; k < 3; ++k) n[k] = static_cast<int>(std::floor((size[k] - dia) / a)) + 1;
-  if (n[0] < 1 || n[1] < 1 || n[2] < 1)
+  // Counted in double first: a huge region over a tiny spacing must be refused, not overflow an int.
+  double sites[3];
+  for (int k = 0; k < 3; ++k) sites[k] = std::floor((size[k] - dia) / a) + 1;
+  if (!(sites[0] >= 1 && sites[1] >= 1 && sites[2] >= 1))
     throw UsageError(fmt::format("generate: lattice: the region is smaller than one sphere of {:g} m", dia));
+  if (!(sites[0] * sites[1] * sites[2] <= static_cast<double>(kMaxGeneratedSpheres)) && !params_.has("count"))
+    throw UsageError(fmt::format("generate: lattice: the region holds {:.3g} sites, more than {} spheres: give count or a smaller region",
+                                 sites[0] * sites[1] * sites[2], kMaxGeneratedSpheres));
+  if (params_.has("count") && params_.integer("count") > static_cast<std::int64_t>(kMaxGeneratedSpheres))
+    throw UsageError(fmt::format("generate: lattice: count = {} is more than {} spheres", params_.integer("count"), kMaxGeneratedSpheres));
+  int n[3];
+  for (int k = 0; k < 3; ++k) n[k] = static_cast<int>(std::min(sites[k], static_cast<double>(kMaxGeneratedSpheres)));
   const std::int64_t cap = params_.has("count") ? params_.integer("count") : std::int64_t(n[0]) * n[1] * n[2];
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const double jitter = params_.real("jitter") * (a - dia);

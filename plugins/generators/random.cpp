@@ -16,7 +16,7 @@ void RandomGenerator::declare(Declaration& d) {
             "exact class counts from number_fractions, largest spheres placed first.");
   d.integer("count").min(1).doc("number of spheres");
   d.reals("diameters").unit("m").positive().doc("diameter of each size class");
-  d.reals("number_fractions").non_negative().def(std::vector<double>{}).doc(
+  d.reals("number_fractions").unit("-").non_negative().def(std::vector<double>{}).doc(
       "relative number of spheres in each class (default: equal numbers)");
   d.string("material").doc("material name (from materials:)");
   d.box("region").unit("m").doc("box the sphere centres and surfaces stay inside: {box: [[x,y,z],[x,y,z]]}");
@@ -37,6 +37,20 @@ void RandomGenerator::generate(Context& ctx) {
   if (frac.empty()) frac.assign(diameters.size(), 1.0);
   const double total = std::accumulate(frac.begin(), frac.end(), 0.0);
   if (!(total > 0)) throw UsageError("generate: random: number_fractions sum to zero");
+  // Refused before anything is allocated: a hostile count must not exhaust memory. Random
+  // placement jams near a solid fraction of 0.3, so more than 0.64 (random close packing) of
+  // the region filled by the smallest spheres alone can never be placed.
+  {
+    const BoxValue region = params_.box("region");
+    const double volume = (region[1] - region[0]).prod();
+    const double dmin = *std::min_element(diameters.begin(), diameters.end());
+    const double solid = static_cast<double>(count) * std::numbers::pi / 6.0 * dmin * dmin * dmin;
+    if (count > kMaxGeneratedSpheres || !(solid <= 0.64 * volume))
+      throw UsageError(fmt::format("generate: random: count = {} spheres cannot be placed: {} (at most {} spheres, "
+                                   "solid fraction 0.64)", count,
+                                   count > kMaxGeneratedSpheres ? "too many" : fmt::format("even the smallest fill {:.3g} of the region", solid / volume),
+                                   kMaxGeneratedSpheres));
+  }
   // Exact counts per class, remainders to the first classes (8000 in thirds: 2667, 2667, 2666).
   std::vector<std::size_t> n_class(diameters.size());
   std::size_t assigned = 0;

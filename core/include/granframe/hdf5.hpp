@@ -49,7 +49,8 @@ class Group {
   void remove(const std::string& name);             // unlink a member if present
 
   // Writes (replacing any existing member of that name) a contiguous array with dims
-  // (dims empty = a scalar; otherwise the product of dims must equal data.size()).
+  // (dims empty = a scalar; otherwise the product of dims must equal data.size()). A member of
+  // the same shape and type is overwritten in place rather than unlinked and re-created.
   void write(const std::string& name, std::span<const double> data, const Dims& dims);
   void write(const std::string& name, std::span<const std::int64_t> data, const Dims& dims);
   void write(const std::string& name, std::span<const std::int32_t> data, const Dims& dims);
@@ -112,6 +113,10 @@ class File {
   bool valid() const { return h_.valid(); }
   Group root();
   void flush();   // H5Fflush: what is written so far survives a crash
+  // For a file written over a long run: metadata stays in memory (a large fixed cache, no
+  // adaptive resizing) until flush(), so between flushes the file on disk is the one of the last
+  // flush plus raw data it does not reference yet, and a SIGKILL there leaves it readable.
+  void keep_metadata_until_flush();
   // Groups and Series still alive keep the file open until they go too (HDF5's default
   // "weak" close), so a Series outliving close() still writes its buffer when destroyed.
   void close();

@@ -1,0 +1,8 @@
+# expect: velocity_estimate: expected one of half_step|predicted, found 'halfstep'; did you mean 'half_step'?
+granframe: 1
+materials: {glass: {density: 2700}}
+particles:
+  - add: {position: [0, 0, 0], radius: 0.0005}
+  - add: {position: [0.0011, 0, 0], radius: 0.0005}
+integrator: {type: velocity_verlet, dt: 1.0e-6, velocity_estimate: halfstep}
+run: {time: 0.001}

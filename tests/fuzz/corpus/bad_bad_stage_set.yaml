@@ -1,0 +1,9 @@
+# expect: expected SECTION.[ITEM.]PARAMETER naming a component of this scene
+granframe: 1
+materials: {glass: {density: 2700}}
+particles:
+  - add: {position: [0, 0, 0], radius: 0.0005}
+  - add: {position: [0.0011, 0, 0], radius: 0.0005}
+integrator: {type: velocity_verlet, dt: 1.0e-6}
+stages:
+  - {name: a, set: {boundaries.0.pressure: 100}, until: {time: 0.001}}

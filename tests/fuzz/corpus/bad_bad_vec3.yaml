@@ -1,0 +1,7 @@
+# expect: position: expected a list of 3 numbers [x, y, z], found a list of 2
+granframe: 1
+materials: {glass: {density: 2700}}
+particles:
+  - add: {position: [0, 0], radius: 0.0005}
+integrator: {type: velocity_verlet, dt: 1.0e-6}
+run: {time: 0.001}

@@ -1,0 +1,7 @@
+# expect: scene format '2' is not supported
+granframe: 2
+materials: {glass: {density: 2700}}
+particles:
+  - add: {position: [0, 0, 0], radius: 0.0005}
+integrator: {type: velocity_verlet, dt: 1.0e-6}
+run: {time: 0.001}

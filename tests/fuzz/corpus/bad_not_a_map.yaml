@@ -1,0 +1,3 @@
+# expect: a scene is a YAML map
+- granframe
+- 1

@@ -1,0 +1,10 @@
+# expect: give either 'stages' or 'run', not both
+granframe: 1
+materials: {glass: {density: 2700}}
+particles:
+  - add: {position: [0, 0, 0], radius: 0.0005}
+  - add: {position: [0.0011, 0, 0], radius: 0.0005}
+integrator: {type: velocity_verlet, dt: 1.0e-6}
+run: {time: 0.001}
+stages:
+  - {name: a, until: {time: 0.001}}
