@@ -13,6 +13,21 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(GRANFRAME_BUILD_TESTS "Build the test suite" ON)
 option(GRANFRAME_NATIVE "Optimise for this machine's CPU (-march=native)" OFF)
+option(GRANFRAME_SANITIZE "Build everything with AddressSanitizer and UBSan (tools/sanitize.sh)" OFF)
+option(GRANFRAME_FUZZ "Build the libFuzzer target of the scene loader, tests/fuzz (clang only; tools/fuzz.sh)" OFF)
+
+# Sanitizers apply to every target, plugins included, so that a bad read anywhere is caught.
+if(GRANFRAME_SANITIZE OR GRANFRAME_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(GRANFRAME_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GRANFRAME_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  # Coverage feedback for the whole kernel; only the fuzz target links the libFuzzer driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -30,12 +45,18 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(GRANFRAME_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(GranframePlugin)
 
 add_subdirectory(core)
 add_subdirectory(plugins)
+# cmake --install: a prefix with bin/granframe, the SDK, the plugins and find_package(granframe).
+include(GranframeInstall)
 
 if(GRANFRAME_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(GRANFRAME_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -3,15 +3,18 @@ list(FILTER GRANFRAME_CORE_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 
 add_library(granframe_core SHARED ${GRANFRAME_CORE_SOURCES})
 add_library(granframe::core ALIAS granframe_core)
+# The plugin SDK: the name plugins link, in the tree and (exported) from an installation.
+add_library(granframe::sdk ALIAS granframe_core)
 target_include_directories(granframe_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(granframe_core PUBLIC cxx_std_20)
 target_link_libraries(granframe_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
   PRIVATE yaml-cpp ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 target_include_directories(granframe_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_compile_definitions(granframe_core PRIVATE ${HDF5_C_DEFINITIONS}
-  GRANFRAME_PLUGIN_DIR_BUILD="${GRANFRAME_PLUGIN_DIR}")
+target_compile_definitions(granframe_core PRIVATE ${HDF5_C_DEFINITIONS})
 target_compile_options(granframe_core PRIVATE ${GRANFRAME_WARNINGS})
 if(GRANFRAME_NATIVE)
   target_compile_options(granframe_core PUBLIC -march=native)

@@ -22,6 +22,17 @@ std::string executable_dir() {
   auto p = fs::read_symlink("/proc/self/exe", ec);
   return ec ? std::string() : p.parent_path().string();
 }
+// The folder of libgranframe_core.so itself: plugins sit at a fixed place relative to it in
+// both layouts (build tree: lib/../plugins; installed: <libdir>/granframe/plugins), whichever
+// program links the kernel. No absolute path is compiled in, so a relocated install works.
+std::string core_library_dir() {
+  static const char anchor = 0;
+  Dl_info info{};
+  if (dladdr(&anchor, &info) == 0 || !info.dli_fname) return {};
+  std::error_code ec;
+  auto p = fs::absolute(info.dli_fname, ec);
+  return ec ? std::string() : p.lexically_normal().parent_path().string();
+}
 constexpr const char* kPrefix = "libgranframe_";
 }  // namespace
 
@@ -41,9 +52,10 @@ PluginLoader::PluginLoader(std::vector<std::string> extra_paths) {
     paths_.push_back((fs::path(d) / ".." / "plugins").lexically_normal().string());
     paths_.push_back((fs::path(d) / ".." / "lib" / "granframe" / "plugins").lexically_normal().string());
   }
-#ifdef GRANFRAME_PLUGIN_DIR_BUILD
-  paths_.push_back(GRANFRAME_PLUGIN_DIR_BUILD);
-#endif
+  if (auto d = core_library_dir(); !d.empty()) {
+    paths_.push_back((fs::path(d) / "granframe" / "plugins").lexically_normal().string());
+    paths_.push_back((fs::path(d) / ".." / "plugins").lexically_normal().string());
+  }
   std::vector<std::string> unique;
   for (auto& p : paths_)
     if (std::find(unique.begin(), unique.end(), p) == unique.end()) unique.push_back(p);

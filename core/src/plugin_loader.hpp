@@ -19,7 +19,8 @@ struct PluginLibrary {
 class PluginLoader {
  public:
   // Search order: explicit paths (--plugin-path), GRANFRAME_PLUGIN_PATH (colon-separated),
-  // the folder `plugins/` beside the executable's folder, the build tree's plugin folder.
+  // then relative to the executable (../plugins: build tree; ../lib/granframe/plugins:
+  // installed) and to libgranframe_core.so (granframe/plugins beside it; ../plugins).
   explicit PluginLoader(std::vector<std::string> extra_paths = {});
 
   const std::vector<PluginLibrary>& libraries() const { return libs_; }
