@@ -297,18 +297,29 @@ StressField particle_stresses(const Context& ctx, const StressSettings& s) {
 Histogram signed_histogram(std::span<const double> values, double width) {
   Histogram h;
   h.width = width;
-  h.total = static_cast<std::int64_t>(values.size());
-  if (values.empty()) return h;
-  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  // An infinite or NaN value has no bin (and floor() of it cast to an integer is undefined):
+  // it is counted apart, never binned.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : values) {
+    if (!std::isfinite(v)) {
+      ++h.non_finite;
+      continue;
+    }
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  h.total = static_cast<std::int64_t>(values.size()) - h.non_finite;
+  if (h.total == 0) return h;
   // A handful of huge outliers must not make millions of bins: widen instead (the attribute
   // bin_width reports the width actually used).
   constexpr double kMaxBins = 20000;
-  while ((std::floor(*hi / h.width) - std::floor(*lo / h.width) + 1) > kMaxBins) h.width *= 2;
-  h.first_bin = static_cast<std::int64_t>(std::floor(*lo / h.width));
-  const auto last = static_cast<std::int64_t>(std::floor(*hi / h.width));
+  while ((std::floor(hi / h.width) - std::floor(lo / h.width) + 1) > kMaxBins) h.width *= 2;
+  h.first_bin = static_cast<std::int64_t>(std::floor(lo / h.width));
+  const auto last = static_cast<std::int64_t>(std::floor(hi / h.width));
   const std::size_t nb = static_cast<std::size_t>(last - h.first_bin + 1);
   h.counts.assign(nb, 0);
   for (double v : values) {
+    if (!std::isfinite(v)) continue;
     auto k = static_cast<std::int64_t>(std::floor(v / h.width)) - h.first_bin;
     k = std::clamp<std::int64_t>(k, 0, static_cast<std::int64_t>(nb) - 1);
     ++h.counts[k];

@@ -105,6 +105,7 @@ struct Histogram {
   std::vector<double> centers, density;
   std::vector<std::int64_t> counts;
   std::int64_t total = 0;
+  std::int64_t non_finite = 0;  // values left out (inf or NaN): binning them is undefined
 };
 Histogram signed_histogram(std::span<const double> values, double width);
 

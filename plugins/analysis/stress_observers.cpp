@@ -140,6 +140,7 @@ void PartialPressureObserver::observe(Context& ctx, ObserverOutput& out) {
   const Histogram h = signed_histogram(x, zp_bin_width_);
   std::vector<double> zp(h.counts.size(), 0.0), zm(h.counts.size(), 0.0), z(h.counts.size(), 0.0);
   for (std::size_t s = 0; s < x.size(); ++s) {
+    if (!std::isfinite(x[s])) continue;  // left out of the histogram too (Histogram::non_finite)
     auto k = static_cast<std::int64_t>(std::floor(x[s] / h.width)) - h.first_bin;
     k = std::clamp<std::int64_t>(k, 0, static_cast<std::int64_t>(h.counts.size()) - 1);
     zp[k] += b.k_plus[who[s]];
