@@ -64,10 +64,9 @@ TEST_CASE("an overlap beyond the guard fraction stops the run with a diagnosis",
   CHECK(s.report.find("suggested time step") != std::string::npos);
 }
 
-TEST_CASE("a time step beyond stability (forced) blows up and is stopped, not written as NaN", "[guards]") {
-  // 27 spheres touching in a periodic box, so contacts persist; dt = 1.5e-4 s against the
-  // stable 2/omega0 = 5.3e-5 s of the 1 mm pair: every contact amplifies each step.
-  const auto s = run_until_stopped(R"(
+// 27 spheres touching in a periodic box, so contacts persist; dt = 1.5e-4 s against the stable
+// 2/omega0 = 5.3e-5 s of the 1 mm pair: every contact amplifies each step. `guards:` follows.
+constexpr const char* kForcedLattice = R"(
 granframe: 1
 materials: {glass: {density: 2700}}
 domain: {box: [[0, 0, 0], [0.003, 0.003, 0.003]], periodic: true}
@@ -77,9 +76,11 @@ particles:
 integrator: {type: velocity_verlet, dt: 1.5e-4}
 interactions:
   - {type: elastic/linear, kn: 1000}
-guards: {max_overlap_fraction: 1000}
 run: {time: 0.1}
-)", true);
+)";
+
+TEST_CASE("a time step beyond stability (forced) blows up and is stopped, not written as NaN", "[guards]") {
+  const auto s = run_until_stopped(std::string(kForcedLattice) + "guards: {max_overlap_fraction: 1000}\n", true);
   CHECK(s.status == kExitUnstable);
   // omega0 dt = 5.6 > 2: the contact-stability guard names the first unstable contact.
   CHECK(s.reason.find("beyond the integrator's stability limit") != std::string::npos);
@@ -89,19 +90,8 @@ run: {time: 0.1}
 }
 
 TEST_CASE("without the contact-stability guard the energy guard stops the same blow-up", "[guards]") {
-  const auto s = run_until_stopped(R"(
-granframe: 1
-materials: {glass: {density: 2700}}
-domain: {box: [[0, 0, 0], [0.003, 0.003, 0.003]], periodic: true}
-particles:
-  - {generate: lattice, diameter: 0.001, spacing: 0.001, material: glass, random_velocity: 0.01,
-     region: {box: [[0, 0, 0], [0.003, 0.003, 0.003]]}}
-integrator: {type: velocity_verlet, dt: 1.5e-4}
-interactions:
-  - {type: elastic/linear, kn: 1000}
-guards: {max_overlap_fraction: 1000, contact_stability: false}
-run: {time: 0.1}
-)", true);
+  const auto s = run_until_stopped(
+      std::string(kForcedLattice) + "guards: {max_overlap_fraction: 1000, contact_stability: false}\n", true);
   CHECK(s.status == kExitUnstable);
   const bool named = s.reason.find("kinetic energy grew") != std::string::npos || s.reason.find("non-finite") != std::string::npos;
   CHECK(named);
