@@ -2,6 +2,7 @@
 // triggers, series, progress and the results file. No physics lives here.
 #include "simulation.hpp"
 
+#include <granframe/lightest_pair.hpp>
 #include <granframe/snapshot.hpp>
 #include <granframe/version.hpp>
 
@@ -14,7 +15,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
-#include <utility>
 
 namespace granframe {
 
@@ -191,12 +191,7 @@ void Simulation::build() {
     interaction_phase();
     run_phase(Phase::post_force);
   }
-  double lightest = std::numeric_limits<double>::infinity(), second = lightest;
-  for (double m : particles_.mass) {
-    if (m < lightest) second = std::exchange(lightest, m);
-    else second = std::min(second, m);
-  }
-  lightest_reduced_mass_ = std::isfinite(second) ? lightest * second / (lightest + second) : lightest;
+  lightest_reduced_mass_ = lightest_pair(particles_).reduced_mass;
   last_guard_kinetic_energy_ = peak_kinetic_energy_ = kinetic_energy();
   built_ = true;
 }

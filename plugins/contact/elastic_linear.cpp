@@ -1,6 +1,6 @@
 // elastic/linear: the paper's repulsion fe = -kn·δn in overlap (Richefeu et al. 2007, eq. 2).
 #include "laws.hpp"
-#include "lightest_pair.hpp"
+#include <granframe/lightest_pair.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // damping/normal_viscous: fd = -2·αn·sqrt(m·kn)·δ̇n in overlap, with the dissipative sign
 // (the paper prints +, which would inject energy; physics.md).
 #include "laws.hpp"
-#include "lightest_pair.hpp"
+#include <granframe/lightest_pair.hpp>
 
 #include <cmath>
 

@@ -1,4 +1,5 @@
-// The pair with the smallest reduced mass present: the one that sets the time-step bounds.
+// The pair with the smallest reduced mass present: the one that sets the time-step bounds (the
+// contact laws' and integrators' advice, the kernel's contact-stability guard).
 #pragma once
 #include <granframe/particles.hpp>
 
@@ -7,7 +8,7 @@
 #include <limits>
 #include <string>
 
-namespace granframe::contact {
+namespace granframe {
 
 struct LightestPair {
   double reduced_mass = 0;
@@ -41,4 +42,4 @@ inline LightestPair lightest_pair(const ParticleStore& p) {
   return lp;
 }
 
-}  // namespace granframe::contact
+}  // namespace granframe
