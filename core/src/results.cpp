@@ -169,6 +169,13 @@ void Results::diagnostics(const std::string& reason, const std::string& text, st
   d.write_string("report", text);
 }
 
+void Results::stage_limit_note(const std::string& stage, const std::string& limit, std::int64_t step, double time) {
+  h5::Group g = root_.group("stages_at_limit").group(stage);
+  g.set_attr("limit", limit);
+  g.set_attr("step", static_cast<std::int64_t>(step));
+  g.set_attr("time", time);
+}
+
 namespace {
 std::string data_item(const std::string& h5_name, const std::string& dataset, std::size_t n, std::size_t components,
                       const char* number_type, int precision) {

@@ -34,6 +34,8 @@ class Results {
   // An ObserverOutput writing to /observers/<name>/ and /observers/<name>/<step>/.
   std::unique_ptr<ObserverOutput> observer_output(const std::string& name, std::int64_t step);
   void diagnostics(const std::string& reason, const std::string& text, std::int64_t step, double time);
+  // A stage that ended at its limit under on_limit: continue: /stages_at_limit/<stage> with step, time, limit.
+  void stage_limit_note(const std::string& stage, const std::string& limit, std::int64_t step, double time);
   void flush();
   void close();
 

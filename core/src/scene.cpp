@@ -898,7 +898,11 @@ class Loader {
       else if (k == "steps") whole(st.steps);
       else if (k == "max_steps") whole(st.max_steps);
       else if (k == "event") st.event = v.Scalar();
-      else if (v.IsMap() || v.IsNull()) {
+      else if (k == "on_limit") {
+        const std::string w = v.IsScalar() ? v.Scalar() : "";
+        if (w == "continue") st.continue_at_limit = true;
+        else if (w != "stop") errors_.add(v, path + ".on_limit", "expected 'stop' (exit status 4, the default) or 'continue' (go on with the next stage), found " + node_text(v));
+      } else if (v.IsMap() || v.IsNull()) {
         if (st.condition) {
           errors_.add(it->first, path, "only one condition per stage");
           continue;
@@ -908,11 +912,13 @@ class Loader {
         parse_component(params, path + "." + k, Kind::condition, {}, c, "", k);
         st.condition = std::move(c);
       } else {
-        auto dm = did_you_mean(k, {"time", "steps", "max_time", "max_steps", "event", "equilibrium"});
-        errors_.add(it->first, path, fmt::format("unknown key '{}'; {}", k, dm.empty() ? "valid keys: time, steps, max_time, max_steps, event, or a condition such as equilibrium: {...}" : "did you mean '" + dm + "'?"));
+        auto dm = did_you_mean(k, {"time", "steps", "max_time", "max_steps", "on_limit", "event", "equilibrium"});
+        errors_.add(it->first, path, fmt::format("unknown key '{}'; {}", k, dm.empty() ? "valid keys: time, steps, max_time, max_steps, on_limit, event, or a condition such as equilibrium: {...}" : "did you mean '" + dm + "'?"));
       }
     }
     const bool ends = st.time > 0 || st.steps > 0 || st.condition || !st.event.empty();
+    if (u["on_limit"] && !(st.max_time > 0 || st.max_steps > 0))
+      errors_.add(u["on_limit"], path + ".on_limit", "on_limit needs a limit (max_time or max_steps) in the same until:");
     if (!ends && (st.max_time > 0 || st.max_steps > 0)) {
       // Only a limit: the stage runs to it and that is its normal end.
       st.time = st.max_time;

@@ -89,6 +89,7 @@ struct StageSpec {
   std::int64_t steps = -1;
   double max_time = -1;
   std::int64_t max_steps = -1;
+  bool continue_at_limit = false;          // on_limit: continue — a limit ends the stage normally, with a warning
   std::string event;                       // ends when this event is emitted
   std::optional<ComponentSpec> condition;  // e.g. equilibrium
 };

@@ -833,8 +833,14 @@ int Simulation::run_stage(std::size_t k) {
       break;
     }
     if ((st.max_time > 0 && t_stage >= st.max_time - tol) || (st.max_steps > 0 && n_stage >= st.max_steps)) {
-      log_->error("stage '{}' reached its limit ({}) before its end condition was met", st.name,
-                  st.max_time > 0 ? fmt::format("max_time = {:g} s", st.max_time) : fmt::format("max_steps = {}", st.max_steps));
+      const std::string limit = st.max_time > 0 ? fmt::format("max_time = {:g} s", st.max_time) : fmt::format("max_steps = {}", st.max_steps);
+      if (st.continue_at_limit) {
+        // The scene accepts the state at the limit: note it where the results are read, and go on.
+        log_->warn("stage '{}' reached its limit ({}) before its end condition was met; on_limit: continue, so the run goes on", st.name, limit);
+        if (results_) results_->stage_limit_note(st.name, limit, ctx_->step, ctx_->time);
+        break;
+      }
+      log_->error("stage '{}' reached its limit ({}) before its end condition was met", st.name, limit);
       status = kExitLimit;
       break;
     }

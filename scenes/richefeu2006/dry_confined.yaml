@@ -30,7 +30,7 @@ stages:
   # Step 1, as compact.yaml (which runs it at dt = 4e-6 s): dry, frictionless, servo walls at 100 Pa.
   - name: compact
     set: {interactions.3.mu: 0}
-    until: {equilibrium: {coulomb_cone: false}, max_time: 2.0}
+    until: {equilibrium: {coulomb_cone: false}, max_time: 1.0, on_limit: continue}
   # The paper's dry packing: "the same packing compressed isotropically for pm = 100 Pa without
   # capillary cohesion". The compacted dry state (step 1) gets friction on (mu = 0.4) under the
   # same 100 Pa servo, for 0.03 s. No liquid is ever distributed: the capillary law and the

@@ -38,6 +38,46 @@ stages:
   CHECK((*t)->context().step == 5);  // the later stage did not run
 }
 
+TEST_CASE("on_limit: continue ends a stage at its limit and goes on with the next", "[stages]") {
+  auto t = testing::make_sim(std::string(kBase) + R"(
+stages:
+  - {name: a, until: {event: never_happens, max_steps: 5, on_limit: continue}}
+  - {name: b, until: {steps: 10}}
+)");
+  CHECK((*t)->run_stages() == kExitOk);
+  CHECK((*t)->context().step == 15);
+}
+
+TEST_CASE("on_limit: continue is noted in the results file", "[stages][output]") {
+  const auto dir = std::filesystem::temp_directory_path() / "granframe_test_on_limit";
+  std::filesystem::remove_all(dir);
+  RunOptions o;
+  o.output_dir = dir.string();
+  auto t = testing::make_sim(std::string(kBase) + R"(
+stages:
+  - {name: a, until: {event: never_happens, max_steps: 5, on_limit: continue}}
+  - {name: b, until: {steps: 3}}
+)", {}, o);
+  REQUIRE((*t)->run() == kExitOk);
+  auto f = h5::File::open((dir / "results.h5").string(), false);
+  auto g = f.root().open_group("stages_at_limit");
+  CHECK(g.children() == std::vector<std::string>{"a"});
+  CHECK(g.open_group("a").attr_int64("step") == 5);
+  CHECK(g.open_group("a").attr_string("limit") == "max_steps = 5");
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("on_limit takes stop or continue, with a limit", "[stages][errors]") {
+  CHECK_THROWS_WITH(testing::make_sim(std::string(kBase) + R"(
+stages:
+  - {name: a, until: {event: x, max_steps: 5, on_limit: carry_on}}
+)"), Catch::Contains("on_limit") && Catch::Contains("expected 'stop'") && Catch::Contains("carry_on"));
+  CHECK_THROWS_WITH(testing::make_sim(std::string(kBase) + R"(
+stages:
+  - {name: a, until: {event: x, on_limit: continue}}
+)"), Catch::Contains("on_limit needs a limit"));
+}
+
 TEST_CASE("a stage's set: lasts for that stage only", "[stages]") {
   auto t = testing::make_sim(std::string(kBase) + R"(
 stages:

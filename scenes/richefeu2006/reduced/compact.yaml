@@ -20,7 +20,14 @@
 #    two 1 mm spheres = 4.18e-6 s. Every later stage runs at Table 1's 1e-6 s (the scenes that
 #    resume from this run set their own dt). docs/reproduction.md measures what it changes;
 #  - end of compaction: kinetic/elastic energy < 1e-4 and unbalanced force < 1e-3 of the mean
-#    contact force (the `equilibrium` condition without the Coulomb test: mu = 0 here).
+#    contact force (the `equilibrium` condition without the Coulomb test: mu = 0 here), or
+#    1 s of compaction if that comes first (`on_limit: continue`: the chain goes on from the
+#    state at 1 s, with a warning and /stages_at_limit/compact in results.h5). The 1000-sphere
+#    packing meets the condition after ~0.33 s; the 8000-sphere one never does: frictionless and
+#    marginally jammed, it keeps rearranging in small avalanches (measured over 2 s at 4e-6 s:
+#    kinetic/elastic energy 0.006-0.03 from 0.8 s on, z = 4.78 at 1 s and at 2 s, box volume
+#    0.095 % smaller at 2 s than at 1 s; with the walls then held fixed it still did not settle
+#    within 0.18 s). docs/reproduction.md reports the state each compaction ended in.
 # The component list (laws, liquid, walls, observers, one condition) is the same in the four
 # scenes: a checkpoint can only be resumed by a scene with the same components.
 granframe: 1
@@ -50,7 +57,7 @@ boundaries:
 stages:
   - name: compact
     set: {interactions.3.mu: 0}
-    until: {equilibrium: {coulomb_cone: false}, max_time: 2.0}
+    until: {equilibrium: {coulomb_cone: false}, max_time: 1.0, on_limit: continue}
 observers:
   - {type: snapshot, at: stage_end}
   - {type: liquid, at: stage_end}

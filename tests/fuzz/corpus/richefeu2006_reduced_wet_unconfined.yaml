@@ -33,7 +33,7 @@ stages:
   # Step 1, as compact.yaml (which runs it at dt = 4e-6 s): dry, frictionless, servo walls at 100 Pa.
   - name: compact
     set: {interactions.3.mu: 0}
-    until: {equilibrium: {coulomb_cone: false}, max_time: 2.0}
+    until: {equilibrium: {coulomb_cone: false}, max_time: 1.0, on_limit: continue}
   # Step 2: bridges into every gap within the debonding distance of the compacted packing
   # (the paper: "homogeneously distributed into all gaps within the debonding distance"),
   # friction on (mu = 0.4), the servo target drops to 1 Pa (0.6 % of p0 = kappa Rmax/<d>^2 =
