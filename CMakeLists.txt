@@ -16,6 +16,14 @@ option(GRANFRAME_NATIVE "Optimise for this machine's CPU (-march=native)" OFF)
 option(GRANFRAME_SANITIZE "Build everything with AddressSanitizer and UBSan (tools/sanitize.sh)" OFF)
 option(GRANFRAME_FUZZ "Build the libFuzzer target of the scene loader, tests/fuzz (clang only; tools/fuzz.sh)" OFF)
 
+# Value-safe floating-point options (IEEE results unchanged, no reassociation): nothing here reads
+# errno after a math call or the FP exception flags, and without them std::sqrt carries an errno
+# branch and a possible call, and a select between a division and 0 cannot be made branch-free,
+# which kept the contact loops scalar (docs/performance.md).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno> $<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>)
+endif()
+
 # Sanitizers apply to every target, plugins included, so that a bad read anywhere is caught.
 if(GRANFRAME_SANITIZE OR GRANFRAME_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

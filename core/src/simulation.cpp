@@ -280,16 +280,16 @@ void Simulation::neighbour_phase(bool force_rebuild) {
   build_gather_lists();
 }
 
-// Pairs farther apart than any law reaches get only their gap: normal, relative velocity and
-// reduced mass are filled where gap <= range (docs/step.md), which is most of the saving in a
-// dense packing whose candidate list holds the skin shell too; the pairs' reduced masses are
-// constant and filled at the rebuild (build_gather_lists). The loop works on raw arrays
-// (Vec3 is three contiguous doubles) so that the compiler keeps every base pointer in a
-// register instead of reloading it after each store (docs/performance.md).
+// Every candidate pair gets its gap, normal and relative velocity, also beyond the laws' range
+// (docs/step.md promises them only within it): a branch on the gap is mispredicted for a third
+// of the candidates of a dense packing, which cost more than the arithmetic it skipped, and with
+// every row defined the laws can run branch-free too (docs/performance.md). The pairs' reduced
+// masses are constant and filled at the rebuild (build_gather_lists). The loop works on raw
+// arrays (Vec3 is three contiguous doubles) so that the compiler keeps every base pointer in a
+// register instead of reloading it after each store.
 void Simulation::compute_geometry(ContactTable& t) {
   const auto& p = particles_;
   const std::size_t n = t.size();
-  const double reach = range_;
   const Vec3 L = domain_.box.length();
   if (!t.walls()) {
     const double* __restrict x = reinterpret_cast<const double*>(p.position.data());
@@ -317,7 +317,6 @@ void Simulation::compute_geometry(ContactTable& t) {
       const double g = dist - ri - rj;
       gap[c] = g;
       active[c] = g < 0;
-      if (g > reach) continue;
       const double inv_dist = 1.0 / dist;
       const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
       double* nc = normal + 3 * c;
@@ -353,10 +352,11 @@ void Simulation::compute_geometry(ContactTable& t) {
 }
 
 // Forces go to particles by a gather over each particle's contacts in a fixed order (CSR built
-// at each rebuild): no atomics, and the sums do not depend on the thread count. A contact
-// keeps three things for the gather: the force on i, n x ft and gap/2; slot 2c + side lists it
-// for i (side 0: +force) and for j (side 1: -force), and each side's torque is
-// (R_side + gap/2) n x ft with the gathering particle's own radius.
+// at each rebuild): no atomics, and the sums do not depend on the thread count. Slot 2c + side
+// lists contact c for i (side 0: +force) and for j (side 1: -force). The gather reads the laws'
+// columns directly (no per-contact pass to stage the forces first): the force on i is
+// -(fn_contact + fn_cohesion) n + ft, each side's torque (R_side + gap/2) n x ft with the
+// gathering particle's own radius (b_i x ft = b_j x (-ft)).
 void Simulation::build_gather_lists() {
   const std::size_t np = particles_.size(), nc = pairs_.size();
   gather_start_.assign(np + 1, 0);
@@ -371,9 +371,6 @@ void Simulation::build_gather_lists() {
     gather_slot_[fill[pairs_.i[c]]++] = static_cast<std::uint32_t>(2 * c);
     gather_slot_[fill[pairs_.j[c]]++] = static_cast<std::uint32_t>(2 * c + 1);
   }
-  contact_force_.resize(nc);
-  contact_lever_.resize(nc);
-  contact_half_gap_.resize(nc);
   inv_mass_.resize(np);
   for (std::size_t i = 0; i < np; ++i) inv_mass_[i] = 1.0 / particles_.mass[i];
   // Constant between rebuilds: filled once here for every entry rather than at every step.
@@ -382,39 +379,77 @@ void Simulation::build_gather_lists() {
 }
 
 void Simulation::assemble_forces() {
+  const std::size_t np = particles_.size();
+  if (np <= 2048 || omp_get_max_threads() == 1) scatter_forces();
+  else gather_forces();
+  assemble_wall_forces();
+}
+
+// One thread: one pass over the contacts in table order, adding each to both of its particles.
+// The contact columns stream instead of being read at random as in the gather, and the sums
+// are the gather's exactly: the gather lists slot a particle's contacts in increasing table
+// order, which is the order this loop adds them in, and both start each sum from zero.
+void Simulation::scatter_forces() {
   auto& p = particles_;
   auto& t = pairs_;
-  const std::size_t nc = t.size(), np = p.size();
+  const std::size_t np = p.size(), nc = t.size();
+  scatter_sum_.assign(6 * np, 0.0);
   const std::uint8_t* __restrict active = t.active.data();
   const double* __restrict fn_contact = t.fn_contact.data();
   const double* __restrict fn_cohesion = t.fn_cohesion.data();
   const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
   const double* __restrict ft = reinterpret_cast<const double*>(t.ft.data());
   const double* __restrict gap = t.gap.data();
-  double* __restrict force = reinterpret_cast<double*>(contact_force_.data());
-  double* __restrict lever = reinterpret_cast<double*>(contact_lever_.data());
-  double* __restrict half_gap = contact_half_gap_.data();
-#pragma omp parallel for schedule(static) if (nc > 4096)
+  const Index* __restrict ti = t.i.data();
+  const Index* __restrict tj = t.j.data();
+  const double* __restrict radius = p.radius.data();
+  double* __restrict sum = scatter_sum_.data();
   for (std::size_t c = 0; c < nc; ++c) {
-    double* f = force + 3 * c;
-    double* q = lever + 3 * c;
-    if (!active[c]) {
-      f[0] = f[1] = f[2] = q[0] = q[1] = q[2] = 0.0;
-      half_gap[c] = 0.0;
-      continue;
-    }
+    if (!active[c]) continue;  // only active contacts' forces reach the particles
     const double* n = normal + 3 * c;
     const double* s = ft + 3 * c;
     const double fn = fn_contact[c] + fn_cohesion[c];
-    f[0] = -fn * n[0] + s[0];
-    f[1] = -fn * n[1] + s[1];
-    f[2] = -fn * n[2] + s[2];
-    // n x ft: the torque about either centre is (R + gap/2) n x ft (b_i x ft = b_j x (-ft)).
-    q[0] = n[1] * s[2] - n[2] * s[1];
-    q[1] = n[2] * s[0] - n[0] * s[2];
-    q[2] = n[0] * s[1] - n[1] * s[0];
-    half_gap[c] = 0.5 * gap[c];
+    const double fx = -fn * n[0] + s[0], fy = -fn * n[1] + s[1], fz = -fn * n[2] + s[2];
+    const double qx = n[1] * s[2] - n[2] * s[1], qy = n[2] * s[0] - n[0] * s[2], qz = n[0] * s[1] - n[1] * s[0];
+    const double half_gap = 0.5 * gap[c];
+    double* si = sum + 6 * ti[c];
+    double* sj = sum + 6 * tj[c];
+    const double arm_i = radius[ti[c]] + half_gap, arm_j = radius[tj[c]] + half_gap;
+    si[0] += fx;
+    si[1] += fy;
+    si[2] += fz;
+    si[3] += arm_i * qx;
+    si[4] += arm_i * qy;
+    si[5] += arm_i * qz;
+    sj[0] += -1.0 * fx;
+    sj[1] += -1.0 * fy;
+    sj[2] += -1.0 * fz;
+    sj[3] += arm_j * qx;
+    sj[4] += arm_j * qy;
+    sj[5] += arm_j * qz;
   }
+  double* __restrict pf = reinterpret_cast<double*>(p.force.data());
+  double* __restrict pt = reinterpret_cast<double*>(p.torque.data());
+  for (std::size_t i = 0; i < np; ++i) {
+    pf[3 * i] += sum[6 * i];
+    pf[3 * i + 1] += sum[6 * i + 1];
+    pf[3 * i + 2] += sum[6 * i + 2];
+    pt[3 * i] += sum[6 * i + 3];
+    pt[3 * i + 1] += sum[6 * i + 4];
+    pt[3 * i + 2] += sum[6 * i + 5];
+  }
+}
+
+void Simulation::gather_forces() {
+  auto& p = particles_;
+  auto& t = pairs_;
+  const std::size_t np = p.size();
+  const std::uint8_t* __restrict active = t.active.data();
+  const double* __restrict fn_contact = t.fn_contact.data();
+  const double* __restrict fn_cohesion = t.fn_cohesion.data();
+  const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
+  const double* __restrict ft = reinterpret_cast<const double*>(t.ft.data());
+  const double* __restrict gap = t.gap.data();
   const std::uint32_t* __restrict start = gather_start_.data();
   const std::uint32_t* __restrict slot = gather_slot_.data();
   const double* __restrict radius = p.radius.data();
@@ -426,16 +461,18 @@ void Simulation::assemble_forces() {
     const double r = radius[i];
     for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
       const std::uint32_t c = slot[k] >> 1;
+      if (!active[c]) continue;  // only active contacts' forces reach the particles
       const double sign = (slot[k] & 1) ? -1.0 : 1.0;  // exact: the sums equal those of +-f
-      const double* f = force + 3 * c;
-      const double* q = lever + 3 * c;
-      const double arm = r + half_gap[c];
-      fx += sign * f[0];
-      fy += sign * f[1];
-      fz += sign * f[2];
-      tx += arm * q[0];
-      ty += arm * q[1];
-      tz += arm * q[2];
+      const double* n = normal + 3 * c;
+      const double* s = ft + 3 * c;
+      const double fn = fn_contact[c] + fn_cohesion[c];
+      fx += sign * (-fn * n[0] + s[0]);
+      fy += sign * (-fn * n[1] + s[1]);
+      fz += sign * (-fn * n[2] + s[2]);
+      const double arm = r + 0.5 * gap[c];
+      tx += arm * (n[1] * s[2] - n[2] * s[1]);
+      ty += arm * (n[2] * s[0] - n[0] * s[2]);
+      tz += arm * (n[0] * s[1] - n[1] * s[0]);
     }
     pf[3 * i] += fx;
     pf[3 * i + 1] += fy;
@@ -444,6 +481,10 @@ void Simulation::assemble_forces() {
     pt[3 * i + 1] += ty;
     pt[3 * i + 2] += tz;
   }
+}
+
+void Simulation::assemble_wall_forces() {
+  auto& p = particles_;
   auto& w = wall_contacts_;
   for (std::size_t c = 0; c < w.size(); ++c) {
     if (!w.active[c]) continue;

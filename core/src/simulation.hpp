@@ -110,6 +110,9 @@ class Simulation {
   void interaction_phase();
   void compute_geometry(ContactTable& t);
   void assemble_forces();
+  void scatter_forces();
+  void gather_forces();
+  void assemble_wall_forces();
   void build_gather_lists();
   double interaction_range() const;
   void record_series();
@@ -146,8 +149,7 @@ class Simulation {
   // Force assembly scratch, sized at each neighbour rebuild.
   std::vector<std::uint32_t> gather_start_;
   std::vector<std::uint32_t> gather_slot_;
-  std::vector<Vec3> contact_force_, contact_lever_;  // force on i and n x ft, per pair
-  std::vector<double> contact_half_gap_;
+  std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums of the serial assembly
   std::vector<double> inv_mass_;
 
   std::vector<std::unique_ptr<Component>> owned_;

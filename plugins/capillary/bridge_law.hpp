@@ -61,7 +61,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
   ContactTable& t = b.table;
   const auto& radius = ctx.particles.radius;
   const auto volume = t.state(volume_slot_);
-  auto attract = [&](std::size_t c, const BridgeShape& s) {
+  auto attract = [&](std::ptrdiff_t c, const BridgeShape& s) {
     const double gap = t.gap[c];
     if (gap > s.rupture) return;  // ruptured: left inactive, the liquid takes the volume back
     t.fn_cohesion[c] -= gap <= 0.0 ? s.force_at_contact : law.attraction(s, gap);
@@ -74,7 +74,11 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       std::fill(cached_volume.begin(), cached_volume.end(), 0.0);
       cache_stale_ = false;
     }
-    for (std::size_t c = b.begin; c < b.end; ++c) {
+    // Each bridge writes only its own row (and shape_of / attraction are pure): parallel over the
+    // table, with the same numbers for any thread count.
+    const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
+#pragma omp parallel for schedule(static) if (end - begin > 4096)
+    for (std::ptrdiff_t c = begin; c < end; ++c) {
       const double v = volume[c];
       if (!(v > 0.0) || !applies(ctx, b, c)) continue;
       if (v != cached_volume[c]) {
@@ -87,7 +91,9 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       attract(c, BridgeShape{force[c], decay[c], rupture[c]});
     }
   } else {
-    for (std::size_t c = b.begin; c < b.end; ++c) {
+    const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
+#pragma omp parallel for schedule(static) if (end - begin > 4096)
+    for (std::ptrdiff_t c = begin; c < end; ++c) {
       const double v = volume[c];
       if (!(v > 0.0) || !applies(ctx, b, c)) continue;
       attract(c, law.shape_of(v, radius[t.i[c]], radius[t.j[c]]));

@@ -46,6 +46,20 @@ void NormalViscous::compute(Context& ctx, ContactBatch& b) {
   double* __restrict fn = t.fn_contact.data();
   const bool clip = clip_, every_contact = material_filter.empty();
   const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
+  if (every_contact && !clip) {
+    // Branch-free: the kernel fills normal and relative velocity of every candidate, and a
+    // select (not a branch the predictor loses for a third of a dense packing's candidates)
+    // keeps the pairs out of contact at exactly their force.
+#pragma omp parallel for schedule(static) if (end - begin > 4096)
+    for (std::ptrdiff_t c = begin; c < end; ++c) {
+      const double* n = normal + 3 * c;
+      const double* v = rel_v + 3 * c;
+      const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+      const double fd = -coef * std::sqrt(reduced_mass[c]) * gap_rate;
+      fn[c] += gap[c] < 0.0 ? fd : 0.0;
+    }
+    return;
+  }
 #pragma omp parallel for schedule(static) if (end - begin > 4096)
   for (std::ptrdiff_t c = begin; c < end; ++c) {
     if (gap[c] >= 0.0 || (!every_contact && !applies(ctx, b, c))) continue;

@@ -91,6 +91,43 @@ class ViscousCoulomb final : public Interaction {
     const bool limited = limited_, walls = b.walls;
     const bool every_contact = material_filter.empty() && !walls;
     const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
+    if (every_contact) {
+      // The same arithmetic branch-free over every candidate (the kernel fills normal and relative
+      // velocity of all of them), selecting by the gap and the speed: faster than skipping the third
+      // of a dense packing's candidates that are out of contact through a branch the predictor
+      // loses, and it lets the compiler vectorise (docs/performance.md). Rows out of contact or at
+      // rest get exactly 0; a sphere with compliance 0 (imposed motion) gives cap = inf or NaN,
+      // which std::min(viscous, cap) ignores, as the branch on inverse_mass > 0 did.
+      auto all_candidates = [&]<bool Limited>() {
+#pragma omp parallel for schedule(static) if (end - begin > 4096)
+        for (std::ptrdiff_t c = begin; c < end; ++c) {
+          const double* n = normal + 3 * c;
+          const double* v = rel_v + 3 * c;
+          const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+          const double vx = v[0] - vn * n[0], vy = v[1] - vn * n[1], vz = v[2] - vn * n[2];
+          const double speed = std::sqrt(vx * vx + vy * vy + vz * vz);
+          const double coulomb = mu * std::max(0.0, fn_contact[c]);
+          double viscous = gamma_t * speed;
+          const bool in_contact = gap[c] < 0.0, moving = speed > 0.0;
+          const double at_rest_or_sliding = moving ? kNotInCone : 0.0;
+          const double m = coulomb > 0 ? viscous / coulomb : at_rest_or_sliding;
+          mobilisation[c] = in_contact ? m : 0.0;
+          if constexpr (Limited) {
+            const double inverse_mass = compliance[ti[c]] + compliance[tj[c]];
+            viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
+          }
+          const double scale = std::min(viscous, coulomb) / speed;
+          const double applied = (in_contact & moving) ? scale : 0.0;
+          double* f = ft + 3 * c;
+          f[0] += applied * vx;
+          f[1] += applied * vy;
+          f[2] += applied * vz;
+        }
+      };
+      if (limited) all_candidates.template operator()<true>();
+      else all_candidates.template operator()<false>();
+      return;
+    }
 #pragma omp parallel for schedule(static) if (end - begin > 4096)
     for (std::ptrdiff_t c = begin; c < end; ++c) {
       mobilisation[c] = 0.0;
@@ -184,9 +221,20 @@ class ViscousCoulomb final : public Interaction {
       const Index* tj = t.j.data();
       const bool every_contact = material_filter.empty() && !walls;
       const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(t.size());
+      if (every_contact) {
+        // Branch-free: whether a candidate overlaps is a coin toss the predictor loses ~30 % of
+        // the time in a dense packing (measured: this loop was 8 % of the dry step with the branch).
+#pragma omp for schedule(static)
+        for (std::ptrdiff_t c = 0; c < n; ++c) {
+          const int in_contact = gap[c] < 0.0;
+          n_contacts[ti[c]] += in_contact;
+          n_contacts[tj[c]] += in_contact;
+        }
+        return;
+      }
 #pragma omp for schedule(static)
       for (std::ptrdiff_t c = 0; c < n; ++c) {
-        if (gap[c] >= 0.0 || (!every_contact && !frictional(ctx, b, c))) continue;
+        if (gap[c] >= 0.0 || !frictional(ctx, b, c)) continue;
         ++n_contacts[ti[c]];
         if (!walls) ++n_contacts[tj[c]];
       }

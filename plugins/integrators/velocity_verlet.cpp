@@ -47,7 +47,12 @@ class VelocityVerlet final : public Integrator {
         v_half_.resize(n);
         w_half_.resize(n);
       }
-      for (std::size_t i = 0; i < n; ++i) {
+      // Each sphere is updated on its own: parallel above the kernel's threshold, and the same
+      // numbers for any thread count.
+      const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static) if (count > 4096)
+      for (std::ptrdiff_t k = 0; k < count; ++k) {
+        const std::size_t i = static_cast<std::size_t>(k);
         if (!p.is_fixed(i)) {
           p.velocity[i] += (h / p.mass[i]) * p.force[i];
           p.angular_velocity[i] += (h / p.inertia[i]) * p.torque[i];
@@ -61,7 +66,10 @@ class VelocityVerlet final : public Integrator {
         }
       }
     } else {
-      for (std::size_t i = 0; i < n; ++i) {
+      const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static) if (count > 4096)
+      for (std::ptrdiff_t k = 0; k < count; ++k) {
+        const std::size_t i = static_cast<std::size_t>(k);
         if (p.is_fixed(i)) continue;
         if (predicted_) {
           p.velocity[i] = v_half_[i];

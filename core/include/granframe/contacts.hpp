@@ -40,8 +40,8 @@ class ContactTable {
   std::vector<std::array<std::int8_t, 3>> shift;
 
   // --- geometry, refreshed by the kernel before the interaction phase ------------------
-  // gap is set for every entry; normal, relative_velocity and reduced_mass only where gap is
-  // within the largest range of the active laws (no law may read them farther out).
+  // All four are set for every entry, whatever its gap (a law may run branch-free over the
+  // whole table and select by gap; ABI 3 promised them only within the laws' largest range).
   // gap = |x_j - x_i| - R_i - R_j (negative in overlap); normal = unit vector from i to j;
   // relative_velocity = velocity of j's surface relative to i's at the contact point,
   // rotation included; reduced_mass = m_i m_j / (m_i + m_j) (m_i for a wall).
