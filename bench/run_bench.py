@@ -199,30 +199,33 @@ def main():
     # What limits a target that is not met (the analysis behind it: docs/performance.md).
     limits = []
     if r_l1[0] > 0.5 or r_l2[0] > 0.5:
-        limits.append("- **granframe vs LAMMPS**: granframe makes about eight passes per step over the contact table "
-                      "(reset, geometry, one per sub-law, friction's contact count, assembly, gather, events), each streaming "
-                      "its columns for every candidate pair (~3.5 MB for 8000 spheres, more than a core's L2), where LAMMPS's "
-                      "`pair granular` makes one fused pass over its neighbour list. The profile below has no single hot spot "
-                      "(geometry, assembly and friction about a quarter each): the cost is the number of passes, the price of "
-                      "sub-laws as separate plugins. Next steps, with their expected gains: docs/performance.md.")
+        limits.append("- **granframe vs LAMMPS**: granframe makes about seven passes per step over the contact table "
+                      "(reset, geometry, one per sub-law, friction's contact count, the force scatter or gather, events), "
+                      "each streaming its columns for every candidate pair (~3 MB for 8000 spheres, more than a core's L2), "
+                      "where LAMMPS's `pair granular` makes one fused pass over its neighbour list. The profile below has no "
+                      "single hot spot (geometry and friction about a third each, the force assembly a fifth): the cost is "
+                      "the number of passes and their arithmetic (a square root and a division in the geometry, a square "
+                      "root and three divisions in the friction, per candidate), the price of sub-laws as separate plugins. "
+                      "Next steps, with their expected gains: docs/performance.md.")
     if r_s[0] < 1.8 or r_sw[0] < 1.8:
         limits.append("- **2 threads**: every per-contact and per-particle loop of the dry path is parallel (bit-identical "
                       "for any thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
                       "other jobs (load average above) the two threads rarely run at once and each of the ~10 parallel loops "
-                      "of a step ends in a barrier waiting for the descheduled one; serial remainder: the integrator (~4 % of "
-                      "the dry step), the capillary law (~13 % of the wet step). The figure says little about a quiet machine.")
+                      "of a step ends in a barrier waiting for the descheduled one; with one thread the forces are "
+                      "assembled by a streaming scatter, with two by the (deterministic) gather, which reads the contact "
+                      "columns at random and costs more per contact. Serial remainder: wall contacts, contact events, the "
+                      "liquid's events, the guards.")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one; the capillary law (serial) and the per-step scan of bridge volumes for the neighbour range "
-                      "add the rest.")
+                      "dry one; the capillary law and the per-step scan of bridge volumes for the neighbour range add the rest.")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
-        limits.append("- **N-scaling**: flat up to the N whose working set (about 1.2 kB per sphere) still fits the caches; "
+        limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
                       "beyond, every pass over the contact table streams from DRAM shared with the other jobs. Fewer passes "
                       "(above) would flatten it.")
     if len(scaling) >= 2 and 1024 * (scaling[-1][3] - scaling[-2][3]) / (scaling[-1][0] - scaling[-2][0]) > 1000:
         limits.append("- **memory**: the contact table is about 70 % of it (3.8 candidate pairs per sphere, each with keys, "
-                      "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags, the friction "
-                      "column and the assembly's 7 doubles).")
+                      "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags and the "
+                      "friction column).")
     if limits:
         lines += ["", "## Targets not met: what limits them", ""] + limits
     for label in ("dry", "wet"):

@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
       try {
         sim.check_timestep();
       } catch (const UsageError& e) {
-        std::cerr << scene_path << ": " << e.what() << "\n";
+        std::cerr << (scene_path.empty() ? std::string("granframe") : scene_path) << ": " << e.what() << "\n";
         return kExitUsage;
       }
       return kExitOk;
@@ -306,7 +306,7 @@ int main(int argc, char** argv) {
     std::cerr << e.what() << "\n";
     return kExitUsage;
   } catch (const UsageError& e) {
-    std::cerr << scene_path << ": " << e.what() << "\n";
+    std::cerr << (scene_path.empty() ? std::string("granframe") : scene_path) << ": " << e.what() << "\n";
     return kExitUsage;
   } catch (const NumericalError& e) {
     std::cerr << e.what() << "\n" << e.diagnosis << "\n";

@@ -610,7 +610,20 @@ class Loader {
     }
   }
 
+  // Only on the way to an error: every installed library is loaded so that its types' kinds are
+  // known and the list names the valid types of this kind only (a manifest does not say kinds).
+  void learn_all_kinds() {
+    for (auto& lib : pl_.libraries()) {
+      if (lib.loaded) continue;
+      try {
+        pl_.load(lib.name, reg_);
+      } catch (const std::exception&) {  // a broken library: its types are listed without a kind below
+      }
+    }
+  }
+
   std::string describe_types(Kind kind) {
+    learn_all_kinds();
     std::vector<std::string> items;
     std::set<std::string> seen;
     for (auto* info : reg_.of_kind(kind)) {
@@ -648,9 +661,11 @@ class Loader {
     const ComponentInfo* info = reg_.find(type);
     const YAML::Node type_node = type_key.empty() ? n : n[type_key];
     if (!info) {
+      learn_all_kinds();
       std::vector<std::string> names;
       for (auto* i : reg_.of_kind(kind)) names.push_back(i->type);
-      for (auto& t : pl_.all_types()) names.push_back(t);
+      for (auto& lib : pl_.libraries())
+        if (!lib.loaded) names.insert(names.end(), lib.types.begin(), lib.types.end());
       auto dm = did_you_mean(type, names);
       errors_.add(type_node, path, fmt::format("unknown {} type '{}'; {}valid types: {}", to_string(kind), type,
                                               dm.empty() ? "" : "did you mean '" + dm + "'? ", describe_types(kind)));

@@ -124,6 +124,34 @@ class ViscousCoulomb final : public Interaction {
           f[2] += applied * vz;
         }
       };
+      if (limited && listed_step_ == ctx.step && b.begin == 0 && b.end == t.size()) {
+        // The overlapping rows that count_contacts listed this step (one thread): the same
+        // arithmetic as below with in_contact = true, the other rows' mobilisation already 0.
+        const std::uint32_t* __restrict list = overlapping_.data();
+        const std::size_t listed = n_overlapping_;
+        for (std::size_t k = 0; k < listed; ++k) {
+          const std::size_t c = list[k];
+          const double* n = normal + 3 * c;
+          const double* v = rel_v + 3 * c;
+          const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+          const double vx = v[0] - vn * n[0], vy = v[1] - vn * n[1], vz = v[2] - vn * n[2];
+          const double speed = std::sqrt(vx * vx + vy * vy + vz * vz);
+          const double coulomb = mu * std::max(0.0, fn_contact[c]);
+          double viscous = gamma_t * speed;
+          const bool moving = speed > 0.0;
+          const double at_rest_or_sliding = moving ? kNotInCone : 0.0;
+          mobilisation[c] = coulomb > 0 ? viscous / coulomb : at_rest_or_sliding;
+          const double inverse_mass = compliance[ti[c]] + compliance[tj[c]];
+          viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
+          const double scale = std::min(viscous, coulomb) / speed;
+          const double applied = moving ? scale : 0.0;
+          double* f = ft + 3 * c;
+          f[0] += applied * vx;
+          f[1] += applied * vy;
+          f[2] += applied * vz;
+        }
+        return;
+      }
       if (limited) all_candidates.template operator()<true>();
       else all_candidates.template operator()<false>();
       return;
@@ -221,6 +249,26 @@ class ViscousCoulomb final : public Interaction {
       const Index* tj = t.j.data();
       const bool every_contact = material_filter.empty() && !walls;
       const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(t.size());
+      if (every_contact && threads == 1) {
+        // One thread: the same count, and the list of the overlapping rows for compute() (the
+        // mobilisation of the others is 0), so that it skips the third of a dense packing's
+        // candidates that are out of contact without a branch per row.
+        if (overlapping_.size() < t.size()) overlapping_.resize(t.size());
+        std::uint32_t* list = overlapping_.data();
+        double* mobilisation = t.state(pair_slot_).data();
+        std::size_t k = 0;
+        for (std::ptrdiff_t c = 0; c < n; ++c) {
+          const int in_contact = gap[c] < 0.0;
+          n_contacts[ti[c]] += in_contact;
+          n_contacts[tj[c]] += in_contact;
+          mobilisation[c] = 0.0;
+          list[k] = static_cast<std::uint32_t>(c);
+          k += in_contact;
+        }
+        n_overlapping_ = k;
+        listed_step_ = ctx.step;
+        return;
+      }
       if (every_contact) {
         // Branch-free: whether a candidate overlaps is a coin toss the predictor loses ~30 % of
         // the time in a dense packing (measured: this loop was 8 % of the dry step with the branch).
@@ -260,6 +308,9 @@ class ViscousCoulomb final : public Interaction {
   bool limited_ = true;
   int pair_slot_ = -1, wall_slot_ = -1;
   std::vector<int> contacts_;
+  std::vector<std::uint32_t> overlapping_;  // rows of the pair table in overlap (one thread only)
+  std::size_t n_overlapping_ = 0;
+  std::int64_t listed_step_ = -1;
   std::vector<double> shared_compliance_;  // z (1/m + R^2/I) per sphere, 1/kg (count_contacts)
   std::vector<double> unit_compliance_;    // 1/m + R^2/I per sphere, 1/kg
   std::int64_t counted_step_ = -1;

@@ -128,6 +128,10 @@ TEST_CASE("libraries that are not granframe plugins are refused with exit 2", "[
     require_exit_2(o, c.expected);
     CHECK(o.output.find(dir.string()) != std::string::npos);  // names the library
   }
+  // Without a scene (listing the plugins) the message is the program's, not ": ..." with no name.
+  const Outcome listing = run_cli("--plugin-path " + dir.string() + " plugins");
+  require_exit_2(listing, "granframe: ");
+  CHECK(listing.output.rfind(": ", 0) != 0);
   fs::remove_all(dir);
 }
 

@@ -1,6 +1,7 @@
 // Every scene in tests/errors/scenes/ is malformed: loading must fail with the message its
 // first line names (`# expect: ...`), at the position its second line names (`# at: L:C`),
-// and the granframe executable must exit with status 2 and print it — never crash.
+// and the granframe executable must exit with status 2 and print it — never crash. Optional
+// `# also: ...` lines name more text the report must hold, `# absent: ...` text it must not.
 #include "harness.hpp"
 
 #include <catch2/catch.hpp>
@@ -16,6 +17,7 @@ namespace {
 
 struct Expectation {
   std::string message, position;
+  std::vector<std::string> also, absent;
 };
 
 Expectation read_expectation(const fs::path& p) {
@@ -25,6 +27,8 @@ Expectation read_expectation(const fs::path& p) {
   while (std::getline(in, line) && line.rfind("# ", 0) == 0) {
     if (line.rfind("# expect: ", 0) == 0) e.message = line.substr(10);
     if (line.rfind("# at: ", 0) == 0) e.position = line.substr(6);
+    if (line.rfind("# also: ", 0) == 0) e.also.push_back(line.substr(8));
+    if (line.rfind("# absent: ", 0) == 0) e.absent.push_back(line.substr(10));
   }
   return e;
 }
@@ -61,6 +65,8 @@ TEST_CASE("each bad scene is refused with its expected message and position", "[
     INFO("report:\n" << report);
     CHECK_FALSE(report.empty());
     CHECK(report.find(e.message) != std::string::npos);
+    for (auto& a : e.also) CHECK(report.find(a) != std::string::npos);
+    for (auto& a : e.absent) CHECK(report.find(a) == std::string::npos);
     // Every message names the file; positioned ones name line and column.
     CHECK(report.find(p.string() + ":") != std::string::npos);
     if (!e.position.empty()) CHECK(report.find(p.string() + ":" + e.position) != std::string::npos);

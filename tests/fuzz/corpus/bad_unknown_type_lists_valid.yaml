@@ -1,4 +1,7 @@
 # expect: valid types: 
+# also: elastic/linear (contact)
+# absent: snapshot (
+# absent: bonds (
 granframe: 1
 materials: {glass: {density: 2700}}
 particles:
