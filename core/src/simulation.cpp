@@ -309,9 +309,15 @@ void Simulation::compute_geometry(ContactTable& t) {
       const std::size_t i = ti[c], j = tj[c];
       const double* xi = x + 3 * i;
       const double* xj = x + 3 * j;
-      const double dx = xj[0] - xi[0] + shift[c][0] * Lx;
-      const double dy = xj[1] - xi[1] + shift[c][1] * Ly;
-      const double dz = xj[2] - xi[2] + shift[c][2] * Lz;
+      double dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
+      // Only pairs across a periodic face have an image shift; they come in runs (spatial order),
+      // so this branch is well predicted, and it saves three int-to-double conversions per pair.
+      const std::array<std::int8_t, 3> s = shift[c];
+      if (s[0] | s[1] | s[2]) {
+        dx += s[0] * Lx;
+        dy += s[1] * Ly;
+        dz += s[2] * Lz;
+      }
       const double ri = radius[i], rj = radius[j];
       const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
       const double g = dist - ri - rj;
