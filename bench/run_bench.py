@@ -100,10 +100,13 @@ def main():
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--scaling", action="store_true", help="also N-scaling (8000 x k^3, k = 1 .. max-k)")
     ap.add_argument("--max-k", type=int, default=5, help="largest tiling factor k for --scaling (5: 10^6 spheres)")
-    ap.add_argument("--wait-policy", default=os.environ.get("OMP_WAIT_POLICY", "passive"),
-                    help="OMP_WAIT_POLICY for granframe (default passive: on a shared, loaded machine spinning "
-                         "OpenMP threads wait for descheduled partners at every barrier; see docs/performance.md)")
+    ap.add_argument("--wait-policy", default=os.environ.get("OMP_WAIT_POLICY", "auto"),
+                    help="OMP_WAIT_POLICY for granframe (default auto: passive when the load average is above half "
+                         "the cores, where spinning OpenMP threads wait for descheduled partners at every barrier; "
+                         "active otherwise, where a passive wake-up costs ~20 us per parallel loop; docs/performance.md)")
     args = ap.parse_args()
+    if args.wait_policy == "auto":
+        args.wait_policy = "passive" if os.getloadavg()[0] > 0.5 * (os.cpu_count() or 1) else "active"
     os.environ["OMP_WAIT_POLICY"] = args.wait_policy
     t_start = time.time()
     exe = os.path.join(args.build, "bin", "granframe")
@@ -183,8 +186,9 @@ def main():
              "- Same packing (shared/bench/packing8000.txt), periodic, dt = 1e-6 s, from rest, skin 1e-4 m, kn = 1000 N/m, "
              "alpha_n = 0.8, gamma_t = 1 N s/m, mu = 0.4; wet: capillary/richefeu kappa = 0.4 N/m, liquid/homogeneous w = 0.007.",
              f"- {args.reps} repetitions; each repetition runs every configuration once, back to back. "
-             f"OMP_WAIT_POLICY={args.wait_policy} for granframe (docs/performance.md: with the default spinning wait, "
-             "2 threads on a loaded 2-core machine run several times slower than 1).", "",
+             f"OMP_WAIT_POLICY={args.wait_policy} for granframe (chosen from the load average at the start unless given; "
+             "docs/performance.md: spinning threads on a loaded machine, or passive wake-ups on a quiet one, cost the "
+             "2-thread runs dearly).", "",
              "| run | s per particle-step (median) | min | max |", "|---|---|---|---|"]
     for k, (md, mn, mx) in m.items():
         lines.append(f"| {k} | {md:.3g} | {mn:.3g} | {mx:.3g} |")

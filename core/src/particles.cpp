@@ -96,9 +96,18 @@ void ParticleStore::rebuild_id_map() {
   for (std::size_t k = 0; k < id.size(); ++k) id_to_local_[id[k]] = static_cast<Index>(k);
 }
 
+// Parallel with the same static split over spheres as the integrator and the force gather: each
+// thread clears the rows it will write, so they stay in its core's cache (cleared by one thread,
+// the other's rows had to travel back between cores every step).
 void ParticleStore::clear_forces() {
-  for (auto& f : force) f.setZero();
-  for (auto& t : torque) t.setZero();
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(force.size());
+  double* __restrict f = reinterpret_cast<double*>(force.data());
+  double* __restrict t = reinterpret_cast<double*>(torque.data());
+#pragma omp parallel for schedule(static) if (n > 2048)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    f[3 * i] = f[3 * i + 1] = f[3 * i + 2] = 0.0;
+    t[3 * i] = t[3 * i + 1] = t[3 * i + 2] = 0.0;
+  }
 }
 
 }  // namespace granframe

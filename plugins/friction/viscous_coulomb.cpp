@@ -69,7 +69,15 @@ class ViscousCoulomb final : public Interaction {
   }
 
   void compute(Context& ctx, ContactBatch& b) override {
-    if (limited_ && counted_step_ != ctx.step) count_contacts(ctx);
+    // Counted once per step number, at its first pass over the pair table. The initial force
+    // evaluation at build and the first step share step 0, so the first step reuses the count of
+    // the initial evaluation (the tests' start-up transients are calibrated on it); the list of
+    // overlapping rows is only used in the pass that made it, never a stale one.
+    bool listed = false;
+    if (limited_ && !b.walls && counted_step_ != ctx.step) {
+      listed = count_contacts(ctx);
+      counted_step_ = ctx.step;
+    }
     ContactTable& t = b.table;
     auto mobilisation_column = t.state(b.walls ? wall_slot_ : pair_slot_);
     const double dt = ctx.dt;
@@ -124,7 +132,7 @@ class ViscousCoulomb final : public Interaction {
           f[2] += applied * vz;
         }
       };
-      if (limited && listed_step_ == ctx.step && b.begin == 0 && b.end == t.size()) {
+      if (listed && b.begin == 0 && b.end == t.size()) {
         // The overlapping rows that count_contacts listed this step (one thread): the same
         // arithmetic as below with in_contact = true, the other rows' mobilisation already 0.
         const std::uint32_t* __restrict list = overlapping_.data();
@@ -228,7 +236,9 @@ class ViscousCoulomb final : public Interaction {
   // Per sphere: its number of frictional contacts this step (both tables) times the tangential
   // velocity change of its surface per unit impulse, 1/m + R^2/I (translation + rotation; the
   // branch is taken as R, within |gap|/2R of the mid-overlap point); 0 if its motion is imposed.
-  void count_contacts(Context& ctx) {
+  // Returns whether it also listed the overlapping rows of the pair table (one thread only).
+  bool count_contacts(Context& ctx) {
+    bool listed = false;
     const auto& p = ctx.particles;
     const std::size_t np = p.size();
     if (unit_compliance_.size() != np) {  // 1/m + R^2/I, constant per sphere
@@ -266,7 +276,7 @@ class ViscousCoulomb final : public Interaction {
           k += in_contact;
         }
         n_overlapping_ = k;
-        listed_step_ = ctx.step;
+        listed = true;
         return;
       }
       if (every_contact) {
@@ -301,7 +311,7 @@ class ViscousCoulomb final : public Interaction {
         shared_compliance_[i] = p.is_fixed(static_cast<Index>(i)) || z == 0 ? 0.0 : z * unit_compliance_[i];
       }
     }
-    counted_step_ = ctx.step;
+    return listed;
   }
 
   double gamma_t_ = 0, mu_ = 0;
@@ -310,10 +320,9 @@ class ViscousCoulomb final : public Interaction {
   std::vector<int> contacts_;
   std::vector<std::uint32_t> overlapping_;  // rows of the pair table in overlap (one thread only)
   std::size_t n_overlapping_ = 0;
-  std::int64_t listed_step_ = -1;
+  std::int64_t counted_step_ = -1;
   std::vector<double> shared_compliance_;  // z (1/m + R^2/I) per sphere, 1/kg (count_contacts)
   std::vector<double> unit_compliance_;    // 1/m + R^2/I per sphere, 1/kg
-  std::int64_t counted_step_ = -1;
 };
 
 }  // namespace
