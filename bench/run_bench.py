@@ -221,7 +221,8 @@ def main():
                       "liquid's events, the guards.")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one; the capillary law and the per-step scan of bridge volumes for the neighbour range add the rest.")
+                      "dry one; the capillary law (an exponential per step for each bridge across a gap), the kernel's checks "
+                      "and the per-step scan of bridge volumes for the neighbour range add the rest.")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
                       "beyond, every pass over the contact table streams from DRAM shared with the other jobs. Fewer passes "
