@@ -105,8 +105,9 @@ def main():
                          "the cores, where spinning OpenMP threads wait for descheduled partners at every barrier; "
                          "active otherwise, where a passive wake-up costs ~20 us per parallel loop; docs/performance.md)")
     args = ap.parse_args()
+    load_start = os.getloadavg()[0]
     if args.wait_policy == "auto":
-        args.wait_policy = "passive" if os.getloadavg()[0] > 0.5 * (os.cpu_count() or 1) else "active"
+        args.wait_policy = "passive" if load_start > 0.5 * (os.cpu_count() or 1) else "active"
     os.environ["OMP_WAIT_POLICY"] = args.wait_policy
     t_start = time.time()
     exe = os.path.join(args.build, "bin", "granframe")
@@ -176,8 +177,9 @@ def main():
              f"Produced by `/usr/bin/python3 bench/run_bench.py --steps {args.steps} --reps {args.reps}"
              f"{' --scaling --max-k ' + str(args.max_k) if args.scaling else ''}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} "
              f"in {time.time() - t_start:.0f} s; machine: {cpu}, {os.cpu_count()} cores, {platform.platform()}; "
-             f"load average at the end {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 min: other jobs share the cores, "
-             "so absolute times are slowed; the ratios compare runs made back to back).", "",
+             f"load average at the start {load_start:.1f}, at the end {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 min"
+             + ("; the benchmark's own runs make about 1: the machine was otherwise quiet" if load_start < 0.5 * (os.cpu_count() or 1)
+                else ": other jobs share the cores, so absolute times are slowed") + "; the ratios compare runs made back to back).", "",
              f"- granframe: `{gf_ver}`, `{os.path.relpath(exe, ROOT)} run SCENE --threads N` (scenes: bench/dry_periodic_8000.yaml, "
              f"bench/wet_periodic_8000.yaml, {args.steps} steps); time = the run's own measured step-loop time (end-of-run timer "
              "table; set-up and the first neighbour build excluded).",
@@ -212,13 +214,24 @@ def main():
                       "root and three divisions in the friction, per candidate), the price of sub-laws as separate plugins. "
                       "Next steps, with their expected gains: docs/performance.md.")
     if r_s[0] < 1.8 or r_sw[0] < 1.8:
-        limits.append("- **2 threads**: every per-contact and per-particle loop of the dry path is parallel (bit-identical "
-                      "for any thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
-                      "other jobs (load average above) the two threads rarely run at once and each of the ~10 parallel loops "
-                      "of a step ends in a barrier waiting for the descheduled one; with one thread the forces are "
-                      "assembled by a streaming scatter, with two by the (deterministic) gather, which reads the contact "
-                      "columns at random and costs more per contact. Serial remainder: wall contacts, contact events, the "
-                      "liquid's events, the guards.")
+        if load_start < 0.5 * (os.cpu_count() or 1):
+            limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
+                          "thread count: tests/unit/test_thread_determinism.cpp) and the machine was quiet, yet each "
+                          "thread's half of a pass costs about what the whole pass costs one thread: timed per thread "
+                          "inside the geometry loop, 247 and 227 us for half the candidates each against 249 us for all "
+                          "of them on one thread, 176 and 128 us when repeated at once over the same rows. The halves "
+                          "arrive cold (contact columns and particle rows last touched by the other core, and two cores "
+                          "streaming at once get no more bandwidth than one), while a plain compute loop scales 1.91x "
+                          "here. LAMMPS's MPI ranks own disjoint atoms and exchange only ghosts; granframe's threads "
+                          "would need to own spatial blocks of particles and their contact rows across every pass "
+                          "(docs/performance.md). With one thread the forces are assembled by a streaming scatter, "
+                          "with two by the deterministic gather, which costs more per contact.")
+        else:
+            limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
+                          "thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
+                          "other jobs (load average above) the two threads rarely run at once and each of the ~12 "
+                          "parallel loops of a step ends in a barrier waiting for the descheduled one. Rerun on a quiet "
+                          "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
                       "dry one; the capillary law (an exponential per step for each bridge across a gap), the kernel's checks "
