@@ -601,7 +601,9 @@ double Simulation::suggested_dt() const {
 void Simulation::check_guards() {
   const auto& g = scene_.guards;
   const auto& p = particles_;
-  const double suggest = suggested_dt();
+  // Only for the diagnosis: asking every component for its bound is not free (a capillary law
+  // walks its bridges), so it is asked once a guard has tripped, not at every check.
+  auto suggest = [this] { return suggested_dt(); };
   for (std::size_t i = 0; i < p.owned(); ++i) {
     if (p.position[i].allFinite() && p.velocity[i].allFinite() && p.force[i].allFinite() &&
         p.angular_velocity[i].allFinite())
@@ -613,7 +615,7 @@ void Simulation::check_guards() {
                     "initial overlap; suggested time step <= {:.3g} s",
                     ctx_->step, ctx_->time, p.id[i], p.radius[i], p.position[i][0], p.position[i][1], p.position[i][2],
                     p.velocity[i][0], p.velocity[i][1], p.velocity[i][2], p.force[i][0], p.force[i][1], p.force[i][2], ctx_->dt,
-                    suggest));
+                    suggest()));
   }
   auto overlap_check = [&](const ContactTable& t) {
     for (std::size_t c = 0; c < t.size(); ++c) {
@@ -629,7 +631,7 @@ void Simulation::check_guards() {
                       "contact is too soft for the impact speed or load, or the time step is too large; suggested time step <= {:.3g} s "
                       "(or raise guards.max_overlap_fraction if this is intended)",
                       ctx_->step, ctx_->time, p.id[i], p.radius[i], other, -t.gap[c], -t.gap[c] / r, g.max_overlap_fraction,
-                      t.normal_force(c), t.relative_velocity[c].dot(t.normal[c]), suggest));
+                      t.normal_force(c), t.relative_velocity[c].dot(t.normal[c]), suggest()));
     }
   };
   overlap_check(pairs_);
@@ -648,7 +650,7 @@ void Simulation::check_guards() {
                         "diameter; velocity [{:g}, {:g}, {:g}] m/s.\nlikely cause: a wall let it through (time step too large for the "
                         "wall contact: suggested <= {:.3g} s) or an open box; set guards.leave_domain: false if particles may leave",
                         ctx_->step, ctx_->time, p.id[i], "xyz"[a], x, domain_.box.lo[a], domain_.box.hi[a], p.velocity[i][0],
-                        p.velocity[i][1], p.velocity[i][2], suggest));
+                        p.velocity[i][1], p.velocity[i][2], suggest()));
       }
   }
   // Kinetic energy that jumps by orders of magnitude within one window, with no wall moving
@@ -667,7 +669,7 @@ void Simulation::check_guards() {
         fmt::format("step {} (t = {:g} s): kinetic energy {:g} J, {} steps earlier {:g} J (guard: x{:g}); fastest particle {} at "
                     "{:g} m/s.\nlikely cause: the time step {:g} s exceeds a stability bound; suggested time step <= {:.3g} s",
                     ctx_->step, ctx_->time, ke, g.check_every, last_guard_kinetic_energy_, g.energy_growth_factor, p.id[worst],
-                    p.velocity[worst].norm(), ctx_->dt, suggest));
+                    p.velocity[worst].norm(), ctx_->dt, suggest()));
   }
   last_guard_kinetic_energy_ = ke;
   peak_kinetic_energy_ = std::max(peak_kinetic_energy_, ke);
