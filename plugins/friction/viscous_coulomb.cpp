@@ -20,6 +20,35 @@ namespace {
 // reads it.
 constexpr double kNotInCone = 1e30;
 
+// The law at one contact in overlap, for the branch-free loops: the sliding velocity (vx, vy,
+// vz), the mobilisation the contract above defines, and the factor that turns the sliding
+// velocity into the force on i (0 at rest). inverse_mass is the spheres' shared compliance
+// (Limited only); 0 gives a cap of inf or NaN, which std::min(viscous, cap) ignores, as a branch
+// on inverse_mass > 0 would.
+struct Sliding {
+  double vx, vy, vz, mobilisation, factor;
+};
+
+template <bool Limited>
+inline Sliding slide(const double* n, const double* v, double fn_contact, double inverse_mass, double mu, double gamma_t,
+                     double rate_limit, double dt) {
+  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+  Sliding r;
+  r.vx = v[0] - vn * n[0];
+  r.vy = v[1] - vn * n[1];
+  r.vz = v[2] - vn * n[2];
+  const double speed = std::sqrt(r.vx * r.vx + r.vy * r.vy + r.vz * r.vz);
+  const double coulomb = mu * std::max(0.0, fn_contact);
+  double viscous = gamma_t * speed;
+  const bool moving = speed > 0.0;
+  const double at_rest_or_sliding = moving ? kNotInCone : 0.0;
+  r.mobilisation = coulomb > 0 ? viscous / coulomb : at_rest_or_sliding;
+  if constexpr (Limited) viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
+  const double scale = std::min(viscous, coulomb) / speed;
+  r.factor = moving ? scale : 0.0;
+  return r;
+}
+
 class ViscousCoulomb final : public Interaction {
  public:
   static void declare(Declaration& d) {
@@ -109,54 +138,31 @@ class ViscousCoulomb final : public Interaction {
       auto all_candidates = [&]<bool Limited>() {
 #pragma omp parallel for schedule(static) if (end - begin > 4096)
         for (std::ptrdiff_t c = begin; c < end; ++c) {
-          const double* n = normal + 3 * c;
-          const double* v = rel_v + 3 * c;
-          const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-          const double vx = v[0] - vn * n[0], vy = v[1] - vn * n[1], vz = v[2] - vn * n[2];
-          const double speed = std::sqrt(vx * vx + vy * vy + vz * vz);
-          const double coulomb = mu * std::max(0.0, fn_contact[c]);
-          double viscous = gamma_t * speed;
-          const bool in_contact = gap[c] < 0.0, moving = speed > 0.0;
-          const double at_rest_or_sliding = moving ? kNotInCone : 0.0;
-          const double m = coulomb > 0 ? viscous / coulomb : at_rest_or_sliding;
-          mobilisation[c] = in_contact ? m : 0.0;
-          if constexpr (Limited) {
-            const double inverse_mass = compliance[ti[c]] + compliance[tj[c]];
-            viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
-          }
-          const double scale = std::min(viscous, coulomb) / speed;
-          const double applied = (in_contact & moving) ? scale : 0.0;
+          const double inverse_mass = Limited ? compliance[ti[c]] + compliance[tj[c]] : 0.0;
+          const Sliding r = slide<Limited>(normal + 3 * c, rel_v + 3 * c, fn_contact[c], inverse_mass, mu, gamma_t,
+                                           rate_limit, dt);
+          const bool in_contact = gap[c] < 0.0;
+          mobilisation[c] = in_contact ? r.mobilisation : 0.0;
+          const double applied = in_contact ? r.factor : 0.0;
           double* f = ft + 3 * c;
-          f[0] += applied * vx;
-          f[1] += applied * vy;
-          f[2] += applied * vz;
+          f[0] += applied * r.vx;
+          f[1] += applied * r.vy;
+          f[2] += applied * r.vz;
         }
       };
       if (listed && b.begin == 0 && b.end == t.size()) {
-        // The overlapping rows that count_contacts listed this step (one thread): the same
-        // arithmetic as below with in_contact = true, the other rows' mobilisation already 0.
+        // The overlapping rows that count_contacts listed in this pass (one thread); the other
+        // rows' mobilisation is already 0.
         const std::uint32_t* __restrict list = overlapping_.data();
-        const std::size_t listed = n_overlapping_;
-        for (std::size_t k = 0; k < listed; ++k) {
+        for (std::size_t k = 0; k < n_overlapping_; ++k) {
           const std::size_t c = list[k];
-          const double* n = normal + 3 * c;
-          const double* v = rel_v + 3 * c;
-          const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-          const double vx = v[0] - vn * n[0], vy = v[1] - vn * n[1], vz = v[2] - vn * n[2];
-          const double speed = std::sqrt(vx * vx + vy * vy + vz * vz);
-          const double coulomb = mu * std::max(0.0, fn_contact[c]);
-          double viscous = gamma_t * speed;
-          const bool moving = speed > 0.0;
-          const double at_rest_or_sliding = moving ? kNotInCone : 0.0;
-          mobilisation[c] = coulomb > 0 ? viscous / coulomb : at_rest_or_sliding;
-          const double inverse_mass = compliance[ti[c]] + compliance[tj[c]];
-          viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
-          const double scale = std::min(viscous, coulomb) / speed;
-          const double applied = moving ? scale : 0.0;
+          const Sliding r = slide<true>(normal + 3 * c, rel_v + 3 * c, fn_contact[c], compliance[ti[c]] + compliance[tj[c]],
+                                        mu, gamma_t, rate_limit, dt);
+          mobilisation[c] = r.mobilisation;
           double* f = ft + 3 * c;
-          f[0] += applied * vx;
-          f[1] += applied * vy;
-          f[2] += applied * vz;
+          f[0] += r.factor * r.vx;
+          f[1] += r.factor * r.vy;
+          f[2] += r.factor * r.vz;
         }
         return;
       }
