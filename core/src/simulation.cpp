@@ -49,6 +49,17 @@ void register_builtin_components(Registry& registry) {
 namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// What a pair row hands its particles: the force on i, -fn n + ft (fn = fn_contact + fn_cohesion),
+// and n x ft, from which each side's torque is (R_side + gap/2) n x ft (b_i x ft = b_j x (-ft)).
+// One definition for the scatter and the gather, whose sums must agree bit for bit.
+struct PairLoad {
+  double fx, fy, fz, qx, qy, qz;
+};
+inline PairLoad pair_load(const double* n, const double* s, double fn) {
+  return {-fn * n[0] + s[0], -fn * n[1] + s[1], -fn * n[2] + s[2],
+          n[1] * s[2] - n[2] * s[1], n[2] * s[0] - n[0] * s[2], n[0] * s[1] - n[1] * s[0]};
+}
 }  // namespace
 
 std::atomic<int>& Simulation::interrupt_flag() {
@@ -281,7 +292,7 @@ void Simulation::neighbour_phase(bool force_rebuild) {
 }
 
 // Every candidate pair gets its gap, normal and relative velocity, also beyond the laws' range
-// (docs/step.md promises them only within it): a branch on the gap is mispredicted for a third
+// (docs/step.md, contacts.hpp): a branch on the gap was mispredicted for a third
 // of the candidates of a dense packing, which cost more than the arithmetic it skipped, and with
 // every row defined the laws can run branch-free too (docs/performance.md). The pairs' reduced
 // masses are constant and filled at the rebuild (build_gather_lists). The loop works on raw
@@ -360,9 +371,8 @@ void Simulation::compute_geometry(ContactTable& t) {
 // Forces go to particles by a gather over each particle's contacts in a fixed order (CSR built
 // at each rebuild): no atomics, and the sums do not depend on the thread count. Slot 2c + side
 // lists contact c for i (side 0: +force) and for j (side 1: -force). The gather reads the laws'
-// columns directly (no per-contact pass to stage the forces first): the force on i is
-// -(fn_contact + fn_cohesion) n + ft, each side's torque (R_side + gap/2) n x ft with the
-// gathering particle's own radius (b_i x ft = b_j x (-ft)).
+// columns directly (pair_load; no per-contact pass to stage the forces first), each side's
+// torque with the gathering particle's own radius.
 void Simulation::build_gather_lists() {
   const std::size_t np = particles_.size(), nc = pairs_.size();
   gather_start_.assign(np + 1, 0);
@@ -412,27 +422,23 @@ void Simulation::scatter_forces() {
   double* __restrict sum = scatter_sum_.data();
   for (std::size_t c = 0; c < nc; ++c) {
     if (!active[c]) continue;  // only active contacts' forces reach the particles
-    const double* n = normal + 3 * c;
-    const double* s = ft + 3 * c;
-    const double fn = fn_contact[c] + fn_cohesion[c];
-    const double fx = -fn * n[0] + s[0], fy = -fn * n[1] + s[1], fz = -fn * n[2] + s[2];
-    const double qx = n[1] * s[2] - n[2] * s[1], qy = n[2] * s[0] - n[0] * s[2], qz = n[0] * s[1] - n[1] * s[0];
+    const PairLoad l = pair_load(normal + 3 * c, ft + 3 * c, fn_contact[c] + fn_cohesion[c]);
     const double half_gap = 0.5 * gap[c];
     double* si = sum + 6 * ti[c];
     double* sj = sum + 6 * tj[c];
     const double arm_i = radius[ti[c]] + half_gap, arm_j = radius[tj[c]] + half_gap;
-    si[0] += fx;
-    si[1] += fy;
-    si[2] += fz;
-    si[3] += arm_i * qx;
-    si[4] += arm_i * qy;
-    si[5] += arm_i * qz;
-    sj[0] += -1.0 * fx;
-    sj[1] += -1.0 * fy;
-    sj[2] += -1.0 * fz;
-    sj[3] += arm_j * qx;
-    sj[4] += arm_j * qy;
-    sj[5] += arm_j * qz;
+    si[0] += l.fx;
+    si[1] += l.fy;
+    si[2] += l.fz;
+    si[3] += arm_i * l.qx;
+    si[4] += arm_i * l.qy;
+    si[5] += arm_i * l.qz;
+    sj[0] += -1.0 * l.fx;
+    sj[1] += -1.0 * l.fy;
+    sj[2] += -1.0 * l.fz;
+    sj[3] += arm_j * l.qx;
+    sj[4] += arm_j * l.qy;
+    sj[5] += arm_j * l.qz;
   }
   double* __restrict pf = reinterpret_cast<double*>(p.force.data());
   double* __restrict pt = reinterpret_cast<double*>(p.torque.data());
@@ -469,16 +475,14 @@ void Simulation::gather_forces() {
       const std::uint32_t c = slot[k] >> 1;
       if (!active[c]) continue;  // only active contacts' forces reach the particles
       const double sign = (slot[k] & 1) ? -1.0 : 1.0;  // exact: the sums equal those of +-f
-      const double* n = normal + 3 * c;
-      const double* s = ft + 3 * c;
-      const double fn = fn_contact[c] + fn_cohesion[c];
-      fx += sign * (-fn * n[0] + s[0]);
-      fy += sign * (-fn * n[1] + s[1]);
-      fz += sign * (-fn * n[2] + s[2]);
+      const PairLoad l = pair_load(normal + 3 * c, ft + 3 * c, fn_contact[c] + fn_cohesion[c]);
+      fx += sign * l.fx;
+      fy += sign * l.fy;
+      fz += sign * l.fz;
       const double arm = r + 0.5 * gap[c];
-      tx += arm * (n[1] * s[2] - n[2] * s[1]);
-      ty += arm * (n[2] * s[0] - n[0] * s[2]);
-      tz += arm * (n[0] * s[1] - n[1] * s[0]);
+      tx += arm * l.qx;
+      ty += arm * l.qy;
+      tz += arm * l.qz;
     }
     pf[3 * i] += fx;
     pf[3 * i + 1] += fy;
