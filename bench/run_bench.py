@@ -217,12 +217,11 @@ def main():
         if load_start < 0.5 * (os.cpu_count() or 1):
             limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
                           "thread count: tests/unit/test_thread_determinism.cpp) and the machine was quiet, yet each "
-                          "thread's half of a pass costs about what the whole pass costs one thread: timed per thread "
-                          "inside the geometry loop, 247 and 227 us for half the candidates each against 249 us for all "
-                          "of them on one thread, 176 and 128 us when repeated at once over the same rows. The halves "
-                          "arrive cold (contact columns and particle rows last touched by the other core, and two cores "
-                          "streaming at once get no more bandwidth than one), while a plain compute loop scales 1.91x "
-                          "here. LAMMPS's MPI ranks own disjoint atoms and exchange only ghosts; granframe's threads "
+                          "thread's half of a pass costs about what the whole pass costs one thread (measured per "
+                          "thread inside the geometry loop; a plain loop of the same shape, bench/omp_loop.cpp, scales "
+                          "1.9x here: docs/performance.md). The halves arrive cold (contact columns and particle rows "
+                          "last touched by the other core, and two cores streaming at once get no more bandwidth than "
+                          "one). LAMMPS's MPI ranks own disjoint atoms and exchange only ghosts; granframe's threads "
                           "would need to own spatial blocks of particles and their contact rows across every pass "
                           "(docs/performance.md). With one thread the forces are assembled by a streaming scatter, "
                           "with two by the deterministic gather, which costs more per contact.")
