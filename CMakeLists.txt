@@ -20,8 +20,12 @@ option(GRANFRAME_FUZZ "Build the libFuzzer target of the scene loader, tests/fuz
 # errno after a math call or the FP exception flags, and without them std::sqrt carries an errno
 # branch and a possible call, and a select between a division and 0 cannot be made branch-free,
 # which kept the contact loops scalar (docs/performance.md).
+# -ffp-contract=off: no a*b+c fused into one FMA (rounded once instead of twice), so that the
+# kernels simd.hpp compiles for AVX2/AVX-512 give the baseline build's numbers bit for bit (Clang
+# contracts by default). It is also an interface option of the SDK, for plugins built outside.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno> $<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno> $<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>
+                      $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 endif()
 
 # Sanitizers apply to every target, plugins included, so that a bad read anywhere is caught.

@@ -10,6 +10,8 @@ target_include_directories(granframe_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(granframe_core PUBLIC cxx_std_20)
+# simd.hpp's guarantee (the same numbers at every vector level) needs no FMA contraction.
+target_compile_options(granframe_core INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-ffp-contract=off>)
 target_link_libraries(granframe_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
   PRIVATE yaml-cpp ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})

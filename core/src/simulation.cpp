@@ -2,6 +2,8 @@
 // triggers, series, progress and the results file. No physics lives here.
 #include "simulation.hpp"
 
+#include <granframe/simd.hpp>
+
 #include <granframe/lightest_pair.hpp>
 #include <granframe/snapshot.hpp>
 #include <granframe/version.hpp>
@@ -315,44 +317,67 @@ void Simulation::compute_geometry(ContactTable& t) {
     double* __restrict rel_v = reinterpret_cast<double*>(t.relative_velocity.data());
     std::uint8_t* __restrict active = t.active.data();
     const double Lx = L[0], Ly = L[1], Lz = L[2];
-#pragma omp parallel for schedule(static) if (n > 4096)
-    for (std::size_t c = 0; c < n; ++c) {
-      const std::size_t i = ti[c], j = tj[c];
-      const double* xi = x + 3 * i;
-      const double* xj = x + 3 * j;
-      double dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
-      // Only pairs across a periodic face have an image shift; they come in runs (spatial order),
-      // so this branch is well predicted, and it saves three int-to-double conversions per pair.
-      const std::array<std::int8_t, 3> s = shift[c];
-      if (s[0] | s[1] | s[2]) {
-        dx += s[0] * Lx;
-        dy += s[1] * Ly;
-        dz += s[2] * Lz;
+    // Per block: j's rows (read at random) gathered into local arrays, scalar; then the block's
+    // arithmetic at once, vectorised by simd.hpp (one square root and one division per row bound
+    // the per-row loop); the arithmetic is the per-row loop's, in the same order.
+    simd::for_blocks(simd::level(), 0, n, 4096, [=](std::size_t b, std::size_t e) {
+      constexpr std::size_t B = simd::kBlock;
+      const double* __restrict xs = x;
+      const double* __restrict vs = v;
+      const double* __restrict ws = w;
+      const double* __restrict rs = radius;
+      const Index* __restrict is = ti;
+      const Index* __restrict js = tj;
+      const std::array<std::int8_t, 3>* __restrict shifts = shift;
+      double* __restrict gaps = gap;
+      double* __restrict normals = normal;
+      double* __restrict rel_vs = rel_v;
+      std::uint8_t* __restrict actives = active;
+      // d = x_j - x_i (+ image shift), dv = v_j - v_i, and both spheres' radii and spins
+      double d[3][B], dv[3][B], wi[3][B], wj[3][B], ri[B], rj[B];
+      const std::size_t m = e - b;
+      for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t c = b + k, i = is[c], j = js[c];
+        double dx = xs[3 * j] - xs[3 * i], dy = xs[3 * j + 1] - xs[3 * i + 1], dz = xs[3 * j + 2] - xs[3 * i + 2];
+        // Only pairs across a periodic face have an image shift; they come in runs (spatial
+        // order), so this branch is well predicted, and it saves three int-to-double conversions.
+        const std::array<std::int8_t, 3> s = shifts[c];
+        if (s[0] | s[1] | s[2]) {
+          dx += s[0] * Lx;
+          dy += s[1] * Ly;
+          dz += s[2] * Lz;
+        }
+        d[0][k] = dx;
+        d[1][k] = dy;
+        d[2][k] = dz;
+        for (int a = 0; a < 3; ++a) {
+          dv[a][k] = vs[3 * j + a] - vs[3 * i + a];
+          wi[a][k] = ws[3 * i + a];
+          wj[a][k] = ws[3 * j + a];
+        }
+        ri[k] = rs[i];
+        rj[k] = rs[j];
       }
-      const double ri = radius[i], rj = radius[j];
-      const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double g = dist - ri - rj;
-      gap[c] = g;
-      active[c] = g < 0;
-      const double inv_dist = 1.0 / dist;
-      const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
-      double* nc = normal + 3 * c;
-      nc[0] = nx;
-      nc[1] = ny;
-      nc[2] = nz;
-      // v_j + w_j x b_j - v_i - w_i x b_i with b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n:
-      // v_j - v_i - s x n with s = (rj + gap/2) w_j + (ri + gap/2) w_i.
-      const double bi = ri + 0.5 * g, bj = rj + 0.5 * g;
-      const double* wi = w + 3 * i;
-      const double* wj = w + 3 * j;
-      const double sx = bj * wj[0] + bi * wi[0], sy = bj * wj[1] + bi * wi[1], sz = bj * wj[2] + bi * wi[2];
-      const double* vi = v + 3 * i;
-      const double* vj = v + 3 * j;
-      double* rc = rel_v + 3 * c;
-      rc[0] = vj[0] - vi[0] - (sy * nz - sz * ny);
-      rc[1] = vj[1] - vi[1] - (sz * nx - sx * nz);
-      rc[2] = vj[2] - vi[2] - (sx * ny - sy * nx);
-    }
+      for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t c = b + k;
+        const double dist = std::sqrt(d[0][k] * d[0][k] + d[1][k] * d[1][k] + d[2][k] * d[2][k]);
+        const double g = dist - ri[k] - rj[k];
+        gaps[c] = g;
+        actives[c] = g < 0;
+        const double inv_dist = 1.0 / dist;
+        const double nx = d[0][k] * inv_dist, ny = d[1][k] * inv_dist, nz = d[2][k] * inv_dist;
+        normals[3 * c] = nx;
+        normals[3 * c + 1] = ny;
+        normals[3 * c + 2] = nz;
+        // v_j + w_j x b_j - v_i - w_i x b_i with b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n:
+        // v_j - v_i - s x n with s = (rj + gap/2) w_j + (ri + gap/2) w_i.
+        const double bi = ri[k] + 0.5 * g, bj = rj[k] + 0.5 * g;
+        const double sx = bj * wj[0][k] + bi * wi[0][k], sy = bj * wj[1][k] + bi * wi[1][k], sz = bj * wj[2][k] + bi * wi[2][k];
+        rel_vs[3 * c] = dv[0][k] - (sy * nz - sz * ny);
+        rel_vs[3 * c + 1] = dv[1][k] - (sz * nx - sx * nz);
+        rel_vs[3 * c + 2] = dv[2][k] - (sx * ny - sy * nx);
+      }
+    });
   } else {
     for (std::size_t c = 0; c < n; ++c) {
       const Index i = t.i[c];

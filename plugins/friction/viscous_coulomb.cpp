@@ -2,6 +2,7 @@
 // 2006, eq. 8), ft = -min(gamma_t |vt|, mu max(0, fe + fd)) vt/|vt|, with a viscous branch that
 // stays stable when the paper's gamma_t dt / mt exceeds 2 (docs/laws.md).
 #include <granframe/plugin.hpp>
+#include <granframe/simd.hpp>
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -30,21 +31,21 @@ struct Sliding {
 };
 
 template <bool Limited>
-inline Sliding slide(const double* n, const double* v, double fn_contact, double inverse_mass, double mu, double gamma_t,
-                     double rate_limit, double dt) {
-  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+inline Sliding slide(double nx, double ny, double nz, double vx, double vy, double vz, double fn_contact,
+                     double inverse_mass, double mu, double gamma_t, double rate_limit, double dt) {
+  const double vn = vx * nx + vy * ny + vz * nz;
   Sliding r;
-  r.vx = v[0] - vn * n[0];
-  r.vy = v[1] - vn * n[1];
-  r.vz = v[2] - vn * n[2];
+  r.vx = vx - vn * nx;
+  r.vy = vy - vn * ny;
+  r.vz = vz - vn * nz;
   const double speed = std::sqrt(r.vx * r.vx + r.vy * r.vy + r.vz * r.vz);
-  const double coulomb = mu * std::max(0.0, fn_contact);
+  const double coulomb = mu * simd::max(0.0, fn_contact);
   double viscous = gamma_t * speed;
   const bool moving = speed > 0.0;
   const double at_rest_or_sliding = moving ? kNotInCone : 0.0;
   r.mobilisation = coulomb > 0 ? viscous / coulomb : at_rest_or_sliding;
-  if constexpr (Limited) viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
-  const double scale = std::min(viscous, coulomb) / speed;
+  if constexpr (Limited) viscous = simd::min(viscous, rate_limit * speed / (dt * inverse_mass));
+  const double scale = simd::min(viscous, coulomb) / speed;
   r.factor = moving ? scale : 0.0;
   return r;
 }
@@ -129,45 +130,50 @@ class ViscousCoulomb final : public Interaction {
     const bool every_contact = material_filter.empty() && !walls;
     const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
     if (every_contact) {
-      // The same arithmetic branch-free over every candidate (the kernel fills normal and relative
-      // velocity of all of them), selecting by the gap and the speed: faster than skipping the third
-      // of a dense packing's candidates that are out of contact through a branch the predictor
-      // loses, and it lets the compiler vectorise (docs/performance.md). Rows out of contact or at
-      // rest get exactly 0; a sphere with compliance 0 (imposed motion) gives cap = inf or NaN,
-      // which std::min(viscous, cap) ignores, as the branch on inverse_mass > 0 did.
-      auto all_candidates = [&]<bool Limited>() {
-#pragma omp parallel for schedule(static) if (end - begin > 4096)
-        for (std::ptrdiff_t c = begin; c < end; ++c) {
-          const double inverse_mass = Limited ? compliance[ti[c]] + compliance[tj[c]] : 0.0;
-          const Sliding r = slide<Limited>(normal + 3 * c, rel_v + 3 * c, fn_contact[c], inverse_mass, mu, gamma_t,
-                                           rate_limit, dt);
-          const bool in_contact = gap[c] < 0.0;
-          mobilisation[c] = in_contact ? r.mobilisation : 0.0;
-          const double applied = in_contact ? r.factor : 0.0;
-          double* f = ft + 3 * c;
-          f[0] += applied * r.vx;
-          f[1] += applied * r.vy;
-          f[2] += applied * r.vz;
-        }
+      // The same arithmetic branch-free (the kernel fills normal and relative velocity of every
+      // candidate), selecting by the gap and the speed: a branch on the third of a dense
+      // packing's candidates that are out of contact is one the predictor loses. Rows out of
+      // contact or at rest get exactly 0; a sphere with compliance 0 (imposed motion) gives
+      // cap = inf or NaN, which std::min(viscous, cap) ignores, as the branch on inverse_mass > 0
+      // did. Per block of rows (simd.hpp): the rows are gathered into local arrays, the law's
+      // square root and three divisions run vectorised over the block, the results are stored.
+      // `list`: the overlapping rows that count_contacts listed in this pass (one thread; the
+      // others' mobilisation is already 0); without it, every row of the table.
+      auto slide_rows = [&]<bool Limited>(std::size_t first, std::size_t last, const std::uint32_t* list) {
+        simd::for_blocks(simd::level(), first, last, 4096, [=](std::size_t b, std::size_t e) {
+          constexpr std::size_t B = simd::kBlock;
+          double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B];
+          double in_contact[B];  // 1 or 0: a double select vectorises with the doubles
+          const std::size_t m = e - b;
+          for (std::size_t k = 0; k < m; ++k) {
+            const std::size_t c = list ? list[b + k] : b + k;
+            for (int a = 0; a < 3; ++a) {
+              n[a][k] = normal[3 * c + a];
+              v[a][k] = rel_v[3 * c + a];
+            }
+            fn[k] = fn_contact[c];
+            inverse_mass[k] = Limited ? compliance[ti[c]] + compliance[tj[c]] : 0.0;
+            in_contact[k] = list || gap[c] < 0.0 ? 1.0 : 0.0;
+          }
+          for (std::size_t k = 0; k < m; ++k) {
+            const Sliding r = slide<Limited>(n[0][k], n[1][k], n[2][k], v[0][k], v[1][k], v[2][k], fn[k],
+                                             inverse_mass[k], mu, gamma_t, rate_limit, dt);
+            mob[k] = in_contact[k] != 0.0 ? r.mobilisation : 0.0;
+            const double applied = in_contact[k] != 0.0 ? r.factor : 0.0;
+            f[0][k] = applied * r.vx;
+            f[1][k] = applied * r.vy;
+            f[2][k] = applied * r.vz;
+          }
+          for (std::size_t k = 0; k < m; ++k) {
+            const std::size_t c = list ? list[b + k] : b + k;
+            mobilisation[c] = mob[k];
+            for (int a = 0; a < 3; ++a) ft[3 * c + a] += f[a][k];
+          }
+        });
       };
-      if (listed && b.begin == 0 && b.end == t.size()) {
-        // The overlapping rows that count_contacts listed in this pass (one thread); the other
-        // rows' mobilisation is already 0.
-        const std::uint32_t* __restrict list = overlapping_.data();
-        for (std::size_t k = 0; k < n_overlapping_; ++k) {
-          const std::size_t c = list[k];
-          const Sliding r = slide<true>(normal + 3 * c, rel_v + 3 * c, fn_contact[c], compliance[ti[c]] + compliance[tj[c]],
-                                        mu, gamma_t, rate_limit, dt);
-          mobilisation[c] = r.mobilisation;
-          double* f = ft + 3 * c;
-          f[0] += r.factor * r.vx;
-          f[1] += r.factor * r.vy;
-          f[2] += r.factor * r.vz;
-        }
-        return;
-      }
-      if (limited) all_candidates.template operator()<true>();
-      else all_candidates.template operator()<false>();
+      if (listed && b.begin == 0 && b.end == t.size()) slide_rows.template operator()<true>(0, n_overlapping_, overlapping_.data());
+      else if (limited) slide_rows.template operator()<true>(b.begin, b.end, nullptr);
+      else slide_rows.template operator()<false>(b.begin, b.end, nullptr);
       return;
     }
 #pragma omp parallel for schedule(static) if (end - begin > 4096)

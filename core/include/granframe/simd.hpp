@@ -1,0 +1,88 @@
+// Vector instruction sets chosen at run time. A hot loop is written once, as a lambda over a
+// block of rows; simd::for_blocks runs it compiled for AVX-512, AVX2 or the x86-64 baseline,
+// the widest the CPU (and GRANFRAME_SIMD) allows. The binary stays portable (no -march=native)
+// and the numbers do not depend on the level: the build forbids contraction into fused
+// multiply-adds (-ffp-contract=off, an interface option of the SDK) and reassociation, and
+// vector square roots, divisions, products, sums, min/max and selects round exactly as their
+// scalar forms do. tests/unit/test_simd.cpp runs scenes at every level and compares bit for bit.
+//
+// Why: a contact law's square roots and divisions are throughput-bound. One core retires one
+// scalar sqrt + division pair every ~3 ns here, and the same pair for 8 rows in the same time as
+// AVX-512 (docs/performance.md). Random reads of particle j keep a whole law loop from
+// vectorising, so a block kernel first gathers its rows into small local arrays (scalar),
+// then does the arithmetic over them (vectorised), then stores.
+#pragma once
+#include <algorithm>
+#include <cstddef>
+
+namespace granframe::simd {
+
+enum class Level : int { baseline = 0, avx2 = 1, avx512 = 2 };
+
+// The level loops run at: the widest the CPU supports, lowered by the environment variable
+// GRANFRAME_SIMD=baseline|avx2|avx512 (a higher level than the CPU has is refused with a warning
+// on stderr and the CPU's own used). Decided once per process.
+Level level();
+const char* name(Level level);
+// The widest level this CPU (and operating system) can run, whatever GRANFRAME_SIMD says.
+Level highest_supported();
+// For tests: run at `level` from now on (clamped to what the CPU supports); returns the previous.
+Level set_level(Level level);
+
+// std::min / std::max by value: the same result, NaN operands included (min(a, b) is a unless
+// b < a), but a select of values the vectoriser takes, where std::min's select of references
+// becomes a load through a chosen address that keeps a loop scalar.
+inline double min(double a, double b) { return b < a ? b : a; }
+inline double max(double a, double b) { return a < b ? b : a; }
+
+// Rows per block: the local arrays of a block kernel stay in L1 and give the vectoriser whole
+// AVX-512 registers.
+inline constexpr std::size_t kBlock = 64;
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+// flatten: the lambda (and what it calls) is inlined and compiled with the wrapper's target.
+template <class F>
+__attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,avx2,bmi2,popcnt"), flatten, noinline)) void run_avx512(const F& f) {
+  f();
+}
+template <class F>
+__attribute__((target("avx2,bmi2,popcnt"), flatten, noinline)) void run_avx2(const F& f) {
+  f();
+}
+template <class F>
+__attribute__((flatten, noinline)) void run_baseline(const F& f) {
+  f();
+}
+template <class F>
+inline void run(Level lv, const F& f) {
+  switch (lv) {
+    case Level::avx512: run_avx512(f); break;
+    case Level::avx2: run_avx2(f); break;
+    default: run_baseline(f); break;
+  }
+}
+#else
+template <class F>
+inline void run(Level, const F& f) {
+  f();
+}
+#endif
+
+// kernel(begin, end) over consecutive blocks of at most kBlock rows covering [begin, end), each
+// block compiled for `lv`; the blocks are shared among the OpenMP threads (static schedule) when
+// the range has more than `parallel_above` rows. The kernel must write only its own rows (or
+// thread-private data): then the result does not depend on the thread count. OpenMP outlines a
+// parallel region before the wrapper's target applies, hence a dispatch per block, not per loop.
+template <class Kernel>
+void for_blocks(Level lv, std::size_t begin, std::size_t end, std::size_t parallel_above, const Kernel& kernel) {
+  if (end <= begin) return;
+  const std::ptrdiff_t blocks = static_cast<std::ptrdiff_t>((end - begin + kBlock - 1) / kBlock);
+#pragma omp parallel for schedule(static) if (end - begin > parallel_above)
+  for (std::ptrdiff_t k = 0; k < blocks; ++k) {
+    const std::size_t b = begin + static_cast<std::size_t>(k) * kBlock;
+    const std::size_t e = std::min(end, b + kBlock);
+    run(lv, [&] { kernel(b, e); });
+  }
+}
+
+}  // namespace granframe::simd
