@@ -1,6 +1,8 @@
 // Velocity Verlet (kick-drift-kick) for translation and rotation of spheres.
 #include "integrators.hpp"
 
+#include <granframe/simd.hpp>
+
 namespace granframe::integrators {
 namespace {
 
@@ -47,6 +49,10 @@ class VelocityVerlet final : public Integrator {
         v_half_.resize(n);
         w_half_.resize(n);
       }
+      if (!predicted_) {
+        kick_drift(p, h, true);
+        return;
+      }
       // Each sphere is updated on its own: parallel above the kernel's threshold, and the same
       // numbers for any thread count.
       const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
@@ -66,6 +72,10 @@ class VelocityVerlet final : public Integrator {
         }
       }
     } else {
+      if (!predicted_) {
+        kick_drift(p, h, false);
+        return;
+      }
       const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
 #pragma omp parallel for schedule(static) if (count > 4096)
       for (std::ptrdiff_t k = 0; k < count; ++k) {
@@ -82,6 +92,50 @@ class VelocityVerlet final : public Integrator {
   }
 
  private:
+  // The half-step scheme's kick (and drift): spheres in blocks (simd.hpp), so that the two
+  // divisions per sphere run vectorised, which bound the per-sphere loop; a fixed sphere keeps
+  // its velocities by a select, not a branch. The arithmetic is the per-sphere loop's.
+  void kick_drift(ParticleStore& p, double h, bool drift) const {
+    const double dt = dt_;
+    double* __restrict x = reinterpret_cast<double*>(p.position.data());
+    double* __restrict v = reinterpret_cast<double*>(p.velocity.data());
+    double* __restrict w = reinterpret_cast<double*>(p.angular_velocity.data());
+    const double* __restrict f = reinterpret_cast<const double*>(p.force.data());
+    const double* __restrict q = reinterpret_cast<const double*>(p.torque.data());
+    const double* __restrict mass = p.mass.data();
+    const double* __restrict inertia = p.inertia.data();
+    const std::uint8_t* __restrict flags = p.flags.data();
+    simd::for_blocks(simd::level(), 0, p.owned(), 4096, [=](std::size_t b, std::size_t e) {
+      constexpr std::size_t B = simd::kBlock;
+      // Per sphere h/m and h/I, then the kick over the block's 3 (e - b) contiguous components,
+      // each with its sphere's factor (repeated three times so that the loop is plain).
+      double a[B], alpha[B], a3[3 * B], alpha3[3 * B], free3[3 * B];
+      const std::size_t m = e - b;
+      for (std::size_t k = 0; k < m; ++k) {
+        a[k] = h / mass[b + k];
+        alpha[k] = h / inertia[b + k];
+      }
+      for (std::size_t k = 0; k < m; ++k)
+        for (int d = 0; d < 3; ++d) {
+          a3[3 * k + d] = a[k];
+          alpha3[3 * k + d] = alpha[k];
+          free3[3 * k + d] = flags[b + k] & kFixed ? 0.0 : 1.0;
+        }
+      double* __restrict vb = v + 3 * b;
+      double* __restrict wb = w + 3 * b;
+      double* __restrict xb = x + 3 * b;
+      const double* __restrict fb = f + 3 * b;
+      const double* __restrict qb = q + 3 * b;
+      for (std::size_t t = 0; t < 3 * m; ++t) {
+        const double vt = vb[t] + a3[t] * fb[t], wt = wb[t] + alpha3[t] * qb[t];
+        vb[t] = free3[t] != 0.0 ? vt : vb[t];
+        wb[t] = free3[t] != 0.0 ? wt : wb[t];
+      }
+      if (drift)
+        for (std::size_t t = 0; t < 3 * m; ++t) xb[t] += dt * vb[t];
+    });
+  }
+
   double dt_ = 0;
   bool predicted_ = false;
   std::vector<Vec3> v_half_, w_half_;  // kept between calls: no allocation per step
