@@ -1,6 +1,9 @@
-// Results do not depend on the thread count: a wet periodic packing large enough for every
-// parallel loop (and the spatial sort) to engage, run with 1 and with 2 threads, bit for bit.
+// Results do not depend on the thread count nor on the vector instruction set: a wet periodic
+// packing large enough for every parallel loop (and the spatial sort) to engage, run with 1 and
+// with 2 threads, and at every vector level of simd.hpp the CPU has, bit for bit.
 #include "harness.hpp"
+
+#include <granframe/simd.hpp>
 
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
@@ -15,7 +18,7 @@ namespace {
 // box: about 3 overlapping contacts and 13 candidate pairs per sphere (> 4096 contacts and >
 // 4096 particles, above the thresholds where the kernel and the laws go parallel), stirred with
 // random velocities and spins, bridges of fixed volume in every gap within reach.
-std::string packing_scene() {
+std::string packing_scene(const std::string& friction_options = "") {
   constexpr int kSide = 17;
   constexpr double kSpacing = 0.99e-3;
   std::mt19937_64 rng(7);
@@ -43,10 +46,10 @@ interactions:
   - {{type: elastic/linear, kn: 1000}}
   - {{type: damping/normal_viscous, alpha_n: 0.8}}
   - {{type: capillary/richefeu, kappa: 0.4}}
-  - {{type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4}}
+  - {{type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4{friction}}}
 liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12}}
 run: {{steps: 1}}
-)", fmt::arg("L", length), fmt::arg("particles", particles));
+)", fmt::arg("L", length), fmt::arg("particles", particles), fmt::arg("friction", friction_options));
 }
 
 struct State {
@@ -55,15 +58,30 @@ struct State {
   std::size_t active = 0;
 };
 
-State run_with(int threads, int steps) {
+State run_with(int threads, int steps, const std::string& friction_options = "") {
   RunOptions options;
   options.threads = threads;
-  auto t = testing::make_sim(packing_scene(), {}, options);
+  auto t = testing::make_sim(packing_scene(friction_options), {}, options);
   auto& sim = **t;
   for (int s = 0; s < steps; ++s) sim.step();
   const auto& p = sim.particles();
   return {p.id, p.position, p.velocity, p.angular_velocity, p.force, sim.pairs().active_count()};
 }
+
+std::size_t differing_spheres(const State& a, const State& b) {
+  std::size_t differing = 0;
+  for (std::size_t k = 0; k < a.id.size(); ++k)
+    if (a.position[k] != b.position[k] || a.velocity[k] != b.velocity[k] || a.angular_velocity[k] != b.angular_velocity[k] ||
+        a.force[k] != b.force[k])
+      ++differing;
+  return differing;
+}
+
+// Restores the process's vector level when a test ends, whatever happens.
+struct LevelGuard {
+  simd::Level saved = simd::level();
+  ~LevelGuard() { simd::set_level(saved); }
+};
 
 }  // namespace
 
@@ -76,10 +94,31 @@ TEST_CASE("a wet periodic packing evolves bit for bit the same with 1 and 2 thre
   REQUIRE(one.active > 4096);
   REQUIRE(one.active == two.active);
   REQUIRE(one.id == two.id);  // same spatial order
-  std::size_t differing = 0;
-  for (std::size_t k = 0; k < one.id.size(); ++k)
-    if (one.position[k] != two.position[k] || one.velocity[k] != two.velocity[k] ||
-        one.angular_velocity[k] != two.angular_velocity[k] || one.force[k] != two.force[k])
-      ++differing;
-  CHECK(differing == 0);  // exact equality: the gather sums in a fixed order, no atomics
+  CHECK(differing_spheres(one, two) == 0);  // exact equality: the gather sums in a fixed order, no atomics
+}
+
+// The block kernels (geometry, friction, the integrator) compiled for AVX2 and AVX-512 must give
+// the baseline build's numbers: no FMA contraction, no reassociation, exactly rounded vector
+// square roots and divisions. Both friction paths: the listed overlapping rows (one thread,
+// limited) and every row (explicit update).
+TEST_CASE("the wet packing evolves bit for bit the same at every vector level", "[threads][determinism][simd]") {
+  constexpr int kSteps = 30;
+  LevelGuard guard;
+  const auto top = simd::highest_supported();
+  if (top == simd::Level::baseline) WARN("this CPU has neither AVX2 nor AVX-512: only the baseline level is run");
+  for (const std::string friction : {std::string(), std::string(", viscous_update: explicit")}) {
+    simd::set_level(simd::Level::baseline);
+    const State reference = run_with(1, kSteps, friction);
+    REQUIRE(reference.active > 4096);
+    for (auto level : {simd::Level::avx2, simd::Level::avx512}) {
+      if (static_cast<int>(level) > static_cast<int>(top)) continue;
+      simd::set_level(level);
+      REQUIRE(simd::level() == level);
+      const State vectorised = run_with(1, kSteps, friction);
+      INFO("level " << simd::name(level) << ", friction options '" << friction << "'");
+      REQUIRE(vectorised.id == reference.id);
+      CHECK(vectorised.active == reference.active);
+      CHECK(differing_spheres(vectorised, reference) == 0);
+    }
+  }
 }
