@@ -1,8 +1,14 @@
-// How much two OpenMP threads can give on this machine, without granframe: a loop of the
-// geometry's shape (a random read, a square root and a division per element, 30 000 elements,
-// 8000-element lookup) timed with 1 and 2 threads. docs/performance.md compares it with the
-// kernel's own 2-thread figures. Build and run:
-//   g++ -O3 -fopenmp -fno-math-errno bench/omp_loop.cpp -o /tmp/omp_loop
+// How much two OpenMP threads can give on this machine, without granframe, for three kinds of
+// loop, each timed with 1 and 2 threads (same total work):
+//   latency:    the geometry's shape (a random read, a square root and a division per element,
+//               30 000 elements, 8000-element lookup), scalar: bound by the sqrt/div latency;
+//   throughput: the same arithmetic vectorised (AVX2, independent elements): bound by the
+//               execution units;
+//   memory:     a streaming triad over three 24 MB arrays: bound by the memory bandwidth.
+// Two independent cores scale all three ~2x; two hardware threads of one core (SMT) scale the
+// latency-bound loop and not the others. docs/performance.md compares this with the kernel's
+// own 2-thread figures. Build and run:
+//   g++ -O3 -fopenmp -fno-math-errno -mavx2 bench/omp_loop.cpp -o /tmp/omp_loop
 //   OMP_WAIT_POLICY=active /tmp/omp_loop; OMP_WAIT_POLICY=passive /tmp/omp_loop
 #include <omp.h>
 
@@ -11,25 +17,49 @@
 #include <cstdio>
 #include <vector>
 
+namespace {
+
+template <class Loop>
+void time_it(const char* what, int repeats, Loop loop) {
+  double one = 0;
+  for (int threads = 1; threads <= 2; ++threads) {
+    omp_set_num_threads(threads);
+    loop();  // warm-up
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < repeats; ++r) loop();
+    const double us = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats * 1e6;
+    if (threads == 1) one = us;
+    std::printf("%-10s threads %d: %9.1f us per loop%s", what, threads, us, threads == 1 ? "\n" : "");
+    if (threads == 2) std::printf("   speed-up %.2f\n", one / us);
+  }
+}
+
+}  // namespace
+
 int main() {
-  const int n = 30000, lookups = 8000, repeats = 2000;
+  const int n = 30000, lookups = 8000;
   std::vector<double> a(n), b(n), x(3 * lookups, 1.0);
   std::vector<unsigned> idx(n);
   for (int i = 0; i < n; ++i) {
     a[i] = i * 0.5 + 1;
     idx[i] = (i * 7919u) % lookups;
   }
-  for (int threads = 1; threads <= 2; ++threads) {
-    omp_set_num_threads(threads);
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int r = 0; r < repeats; ++r) {
+  time_it("latency", 2000, [&] {
 #pragma omp parallel for schedule(static)
-      for (int c = 0; c < n; ++c) {
-        const double d = x[3 * idx[c]] - a[c];
-        b[c] = std::sqrt(d * d + a[c]) / (a[c] + 1.0);
-      }
+    for (int c = 0; c < n; ++c) {
+      const double d = x[3 * idx[c]] - a[c];
+      b[c] = std::sqrt(d * d + a[c]) / (a[c] + 1.0);
     }
-    const double us = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats * 1e6;
-    std::printf("threads %d: %.1f us per loop (checksum %.6g)\n", threads, us, b[n / 2]);
-  }
+  });
+  time_it("throughput", 2000, [&] {
+#pragma omp parallel for schedule(static)
+    for (int c = 0; c < n; ++c) b[c] = std::sqrt(a[c] * a[c] + a[c]) / (a[c] + 1.0);
+  });
+  const std::size_t big = 3'000'000;
+  std::vector<double> p(big, 1.0), q(big, 2.0), r(big, 0.0);
+  time_it("memory", 50, [&] {
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < big; ++k) r[k] = p[k] + 1.5 * q[k];
+  });
+  std::printf("(checksums %.6g %.6g)\n", b[n / 2], r[big / 2]);
 }

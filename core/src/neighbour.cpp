@@ -265,7 +265,7 @@ bool NeighbourSearch::needs_rebuild(const ParticleStore& particles, const Domain
   // depend on the thread count).
   std::size_t moved_too_far = 0;
   const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) reduction(+ : moved_too_far) if (n > 8192)
+#pragma omp parallel for schedule(static) reduction(+ : moved_too_far) if (n > 4096)
   for (std::ptrdiff_t i = 0; i < count; ++i) {
     const Vec3 d = x[i] - position_at_build_[i];
     // The nearest image is never longer than the plain difference, so only a long plain

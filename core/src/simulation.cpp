@@ -633,7 +633,30 @@ void Simulation::check_guards() {
   // Only for the diagnosis: asking every component for its bound is not free (a capillary law
   // walks its bridges), so it is asked once a guard has tripped, not at every check.
   auto suggest = [this] { return suggested_dt(); };
-  for (std::size_t i = 0; i < p.owned(); ++i) {
+  // Fast paths, exact: one pass that only tells whether any value is non-finite (an integer OR
+  // of comparisons, which vectorises), and one that tells whether any overlap can exceed its
+  // guard (not while every overlap is within the guard of the smallest radius); the rows are
+  // walked for the diagnosis only when one says so. The walks cost 2.5 % of a dry step.
+  auto any_non_finite = [&] {
+    int bad = 0;
+    for (const auto* column : {&p.position, &p.velocity, &p.force, &p.angular_velocity}) {
+      const double* v = reinterpret_cast<const double*>(column->data());
+      const std::size_t n = 3 * p.owned();
+      for (std::size_t k = 0; k < n; ++k) bad |= !(std::fabs(v[k]) <= std::numeric_limits<double>::max());
+    }
+    return bad != 0;
+  };
+  double smallest_radius = std::numeric_limits<double>::infinity();
+  for (double r : p.radius) smallest_radius = r < smallest_radius ? r : smallest_radius;
+  auto overlap_may_exceed = [&](const ContactTable& t) {
+    const double limit = g.max_overlap_fraction * smallest_radius;
+    const double* gap = t.gap.data();
+    int over = 0;
+    for (std::size_t c = 0; c < t.size(); ++c) over |= !(-gap[c] <= limit);  // NaN gaps too
+    return over != 0;
+  };
+  const bool scan_particles = any_non_finite();
+  for (std::size_t i = 0; scan_particles && i < p.owned(); ++i) {
     if (p.position[i].allFinite() && p.velocity[i].allFinite() && p.force[i].allFinite() &&
         p.angular_velocity[i].allFinite())
       continue;
@@ -647,6 +670,7 @@ void Simulation::check_guards() {
                     suggest()));
   }
   auto overlap_check = [&](const ContactTable& t) {
+    if (!overlap_may_exceed(t)) return;
     for (std::size_t c = 0; c < t.size(); ++c) {
       if (t.gap[c] >= 0) continue;
       const Index i = t.i[c], j = t.j[c];
