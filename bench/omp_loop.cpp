@@ -4,9 +4,14 @@
 //               30 000 elements, 8000-element lookup), scalar: bound by the sqrt/div latency;
 //   throughput: the same arithmetic vectorised (AVX2, independent elements): bound by the
 //               execution units;
-//   memory:     a streaming triad over three 24 MB arrays: bound by the memory bandwidth.
-// Two independent cores scale all three ~2x; two hardware threads of one core (SMT) scale the
-// latency-bound loop and not the others. docs/performance.md compares this with the kernel's
+//   memory:     a streaming triad over three 24 MB arrays: bound by the memory bandwidth;
+//   update / update-shared: an integrator's kick and drift over 8000 spheres (three arrays of
+//               3 doubles), alone, then with a loop between updates in which each thread reads
+//               the spheres the *other* thread updates (as a pass split differently over the
+//               spheres would): only the update is timed.
+// Two independent cores scale the first four ~2x; two hardware threads of one core (SMT) scale
+// the latency-bound loop and not the others. update-shared measures what moving cache lines
+// between the cores costs. docs/performance.md compares this with the kernel's
 // own 2-thread figures. Build and run:
 //   g++ -O3 -fopenmp -fno-math-errno -mavx2 bench/omp_loop.cpp -o /tmp/omp_loop
 //   OMP_WAIT_POLICY=active /tmp/omp_loop; OMP_WAIT_POLICY=passive /tmp/omp_loop
@@ -61,5 +66,35 @@ int main() {
 #pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < big; ++k) r[k] = p[k] + 1.5 * q[k];
   });
-  std::printf("(checksums %.6g %.6g)\n", b[n / 2], r[big / 2]);
+  const int spheres = 8000;
+  std::vector<double> pos(3 * spheres, 1.0), vel(3 * spheres, 0.1), force(3 * spheres, 1e-3);
+  double sink = 0;
+  for (const bool shared : {false, true}) {
+    double one = 0;
+    for (int threads = 1; threads <= 2; ++threads) {
+      omp_set_num_threads(threads);
+      double update = 0;
+      const int repeats = 4000;
+      for (int rep = 0; rep < repeats; ++rep) {
+        if (shared) {
+#pragma omp parallel for schedule(static) reduction(+ : sink)
+          for (int k = 0; k < spheres; ++k) sink += pos[3 * (spheres - 1 - k)] + vel[3 * (spheres - 1 - k) + 1];
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+#pragma omp parallel for schedule(static)
+        for (int i = 0; i < spheres; ++i)
+          for (int a = 0; a < 3; ++a) {
+            vel[3 * i + a] += 5e-7 * force[3 * i + a];
+            pos[3 * i + a] += 1e-6 * vel[3 * i + a];
+          }
+        update += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      }
+      const double us = update / repeats * 1e6;
+      if (threads == 1) one = us;
+      std::printf("%-10s threads %d: %9.1f us per loop", shared ? "upd-shared" : "update", threads, us);
+      if (threads == 2) std::printf("   speed-up %.2f", one / us);
+      std::printf("\n");
+    }
+  }
+  std::printf("(checksums %.6g %.6g %.6g)\n", b[n / 2], r[big / 2], sink + pos[7]);
 }
