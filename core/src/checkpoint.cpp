@@ -27,13 +27,11 @@ void write_table(h5::Group g, const ContactTable& t) {
   const std::size_t n = t.size();
   g.write("key_i", std::span<const std::int64_t>(t.key_i), {n});
   g.write("key_j", std::span<const std::int64_t>(t.key_j), {n});
-  std::vector<std::int32_t> shift(3 * n), was(n);
-  for (std::size_t c = 0; c < n; ++c) {
-    for (int a = 0; a < 3; ++a) shift[3 * c + a] = t.shift[c][a];
-    was[c] = t.was_active[c];
-  }
-  g.write("shift", std::span<const std::int32_t>(shift), {n, 3});
-  g.write("was_active", std::span<const std::int32_t>(was), {n});
+  // Straight from the columns (int8 shifts, uint8 flags; the reader widens them): a widened
+  // copy was 16 bytes per pair, the peak of a large run's memory when it wrote its checkpoint.
+  static_assert(sizeof(t.shift[0]) == 3, "shift rows are three contiguous int8");
+  g.write("shift", std::span<const std::int8_t>(n ? t.shift[0].data() : nullptr, 3 * n), {n, 3});
+  g.write("was_active", std::span<const std::uint8_t>(t.was_active), {n});
   h5::Group st = g.group("state");
   for (auto& col : t.states()) {
     st.write(col.name, std::span<const double>(col.values), {n});

@@ -410,6 +410,16 @@ void Group::write(const std::string& name, std::span<const std::int32_t> data, c
   write_array(id(), *this, name, data, dims, H5T_NATIVE_INT32, H5T_STD_I32LE);
 }
 
+void Group::write(const std::string& name, std::span<const std::int8_t> data, const Dims& dims) {
+  silence_library_errors();
+  write_array(id(), *this, name, data, dims, H5T_NATIVE_INT8, H5T_STD_I8LE);
+}
+
+void Group::write(const std::string& name, std::span<const std::uint8_t> data, const Dims& dims) {
+  silence_library_errors();
+  write_array(id(), *this, name, data, dims, H5T_NATIVE_UINT8, H5T_STD_U8LE);
+}
+
 void Group::write_string(const std::string& name, const std::string& value) {
   silence_library_errors();
   remove(name);

@@ -400,6 +400,20 @@ void Simulation::compute_geometry(ContactTable& t) {
 // torque with the gathering particle's own radius.
 void Simulation::build_gather_lists() {
   const std::size_t np = particles_.size(), nc = pairs_.size();
+  gather_rows_ = nc;
+  // Constant between rebuilds: filled once here for every entry rather than at every step.
+  {
+    std::vector<double> inv_mass(np);
+    for (std::size_t i = 0; i < np; ++i) inv_mass[i] = 1.0 / particles_.mass[i];
+    for (std::size_t c = 0; c < nc; ++c)
+      pairs_.reduced_mass[c] = 1.0 / (inv_mass[pairs_.i[c]] + inv_mass[pairs_.j[c]]);
+  }
+  // One thread assembles by the scatter, which needs no lists (8 bytes per pair less).
+  if (!uses_gather()) {
+    std::vector<std::uint32_t>().swap(gather_start_);
+    std::vector<std::uint32_t>().swap(gather_slot_);
+    return;
+  }
   gather_start_.assign(np + 1, 0);
   for (std::size_t c = 0; c < nc; ++c) {
     ++gather_start_[pairs_.i[c] + 1];
@@ -412,17 +426,14 @@ void Simulation::build_gather_lists() {
     gather_slot_[fill[pairs_.i[c]]++] = static_cast<std::uint32_t>(2 * c);
     gather_slot_[fill[pairs_.j[c]]++] = static_cast<std::uint32_t>(2 * c + 1);
   }
-  inv_mass_.resize(np);
-  for (std::size_t i = 0; i < np; ++i) inv_mass_[i] = 1.0 / particles_.mass[i];
-  // Constant between rebuilds: filled once here for every entry rather than at every step.
-  for (std::size_t c = 0; c < nc; ++c)
-    pairs_.reduced_mass[c] = 1.0 / (inv_mass_[pairs_.i[c]] + inv_mass_[pairs_.j[c]]);
 }
+
+bool Simulation::uses_gather() const { return particles_.size() > 2048 && omp_get_max_threads() > 1; }
 
 void Simulation::assemble_forces() {
   const std::size_t np = particles_.size();
-  if (np <= 2048 || omp_get_max_threads() == 1) scatter_forces();
-  else gather_forces();
+  if (uses_gather()) gather_forces();
+  else scatter_forces();
   assemble_wall_forces();
 }
 
@@ -537,7 +548,7 @@ void Simulation::interaction_phase() {
   for (auto& w : domain_.walls) w.force.setZero();
   auto t0 = Clock::now();
   // A component may rebuild the table between neighbour builds (the liquid adds its bonds).
-  if (gather_slot_.size() != 2 * pairs_.size()) build_gather_lists();
+  if (gather_rows_ != pairs_.size()) build_gather_lists();
   compute_geometry(pairs_);
   compute_geometry(wall_contacts_);
   timers_.add(t_geometry_, since(t0));

@@ -111,6 +111,7 @@ class Simulation {
   void compute_geometry(ContactTable& t);
   void assemble_forces();
   void scatter_forces();
+  bool uses_gather() const;  // several threads and enough spheres: the parallel gather assembles
   void gather_forces();
   void assemble_wall_forces();
   void build_gather_lists();
@@ -150,7 +151,7 @@ class Simulation {
   std::vector<std::uint32_t> gather_start_;
   std::vector<std::uint32_t> gather_slot_;
   std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums of the serial assembly
-  std::vector<double> inv_mass_;
+  std::size_t gather_rows_ = 0;  // pair-table size the lists and reduced masses were built for
 
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;

@@ -54,6 +54,9 @@ class Group {
   void write(const std::string& name, std::span<const double> data, const Dims& dims);
   void write(const std::string& name, std::span<const std::int64_t> data, const Dims& dims);
   void write(const std::string& name, std::span<const std::int32_t> data, const Dims& dims);
+  // Small integers (flags, image shifts) written as they are held, without a widened copy.
+  void write(const std::string& name, std::span<const std::int8_t> data, const Dims& dims);
+  void write(const std::string& name, std::span<const std::uint8_t> data, const Dims& dims);
   void write_string(const std::string& name, const std::string& value);
 
   std::vector<double> read_double(const std::string& name, Dims* dims = nullptr) const;
