@@ -4,7 +4,11 @@
 
 #include <fmt/format.h>
 
+#include <granframe/simd.hpp>
+
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -68,10 +72,28 @@ double BridgeLaw::range(const Context& ctx) const {
           type()));
     liquid_checked_ = true;
   }
-  // The largest volume bounds every rupture gap: a bridge never acts beyond range().
+  // The largest volume bounds every rupture gap: a bridge never acts beyond range(). Asked at
+  // every step (neighbour check), over every pair: non-negative doubles order as their bit
+  // patterns do as integers, so an integer maximum, which vectorises (simd.hpp), finds the
+  // largest volume exactly; negative volumes come out below 0 and are ignored, as before. A
+  // result that is not a finite volume (a NaN somewhere) is re-derived by the plain loop.
   const auto volume = ctx.pairs.state(volume_slot_);
-  double vmax = 0;
-  for (double v : volume) vmax = std::max(vmax, v);
+  const double* values = volume.data();
+  const std::size_t n = volume.size();
+  std::int64_t top = 0;
+  simd::run(simd::level(), [&] {
+    std::int64_t m = 0;
+    for (std::size_t c = 0; c < n; ++c) {
+      const auto bits = std::bit_cast<std::int64_t>(values[c]);
+      m = bits > m ? bits : m;
+    }
+    top = m;
+  });
+  double vmax = std::bit_cast<double>(top);
+  if (!(vmax <= std::numeric_limits<double>::max())) {
+    vmax = 0;
+    for (double v : volume) vmax = std::max(vmax, v);
+  }
   return vmax > 0 ? rupture_bound(vmax) : 0.0;
 }
 
