@@ -207,24 +207,26 @@ def main():
     if r_l1[0] > 0.5 or r_l2[0] > 0.5:
         limits.append("- **granframe vs LAMMPS**: granframe makes about seven passes per step over the contact table "
                       "(reset, geometry, one per sub-law, friction's contact count, the force scatter or gather, events), "
-                      "each streaming its columns for every candidate pair (~3 MB for 8000 spheres, more than a core's L2), "
-                      "where LAMMPS's `pair granular` makes one fused pass over its neighbour list. The profile below has no "
-                      "single hot spot (geometry and friction about a third each, the force assembly a fifth): the cost is "
-                      "the number of passes and their arithmetic (a square root and a division in the geometry, a square "
-                      "root and three divisions in the friction, per candidate), the price of sub-laws as separate plugins. "
-                      "Next steps, with their expected gains: docs/performance.md.")
+                      "where LAMMPS's `pair granular` makes one fused pass over its neighbour list. Their square roots and "
+                      "divisions now run vectorised (simd.hpp: AVX-512/AVX2 chosen at run time, the same bits at every "
+                      "level); what is left is the loads: perf puts the geometry's time on the reads of particle j's rows, "
+                      "and running the laws chunk by chunk so that their columns stay in L2, or packing each sphere's "
+                      "position, velocity, spin and radius into one record, did not help (measured: docs/performance.md, "
+                      "fourth round). The ratio needs the geometry and the laws fused into one pass per contact (a "
+                      "law-stack contract that inlines sub-laws), not done.")
     if r_s[0] < 1.8 or r_sw[0] < 1.8:
         if load_start < 0.5 * (os.cpu_count() or 1):
             limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
-                          "thread count: tests/unit/test_thread_determinism.cpp) and the machine was quiet, yet each "
-                          "thread's half of a pass costs about what the whole pass costs one thread (measured per "
-                          "thread inside the geometry loop; a plain loop of the same shape, bench/omp_loop.cpp, scales "
-                          "1.9x here: docs/performance.md). The halves arrive cold (contact columns and particle rows "
-                          "last touched by the other core, and two cores streaming at once get no more bandwidth than "
-                          "one). LAMMPS's MPI ranks own disjoint atoms and exchange only ghosts; granframe's threads "
-                          "would need to own spatial blocks of particles and their contact rows across every pass "
-                          "(docs/performance.md). With one thread the forces are assembled by a streaming scatter, "
-                          "with two by the deterministic gather, which costs more per contact.")
+                          "thread count: tests/unit/test_thread_determinism.cpp) and the machine was quiet, but here a "
+                          "cache line written by one core and read by the other costs dearly: bench/omp_loop.cpp's "
+                          "integrator-shaped update of 8000 spheres takes 7 us on one thread and 39 us on two when the "
+                          "other thread has read its spheres since the last update (`upd-shared`). In granframe the "
+                          "geometry's rows that cross the threads' split (6 % of them) read the other thread's spheres, and "
+                          "that alone makes the integrator's half-loop cost 28 us instead of 11-14 (measured by skipping the "
+                          "geometry: docs/performance.md). LAMMPS's MPI ranks exchange packed ghost copies instead; granframe's "
+                          "threads need the same (ghost copies of the boundary spheres, owned/ghost in the particle store), "
+                          "not done. With one thread the forces are assembled by a streaming scatter, with two by the "
+                          "deterministic gather, which costs more per contact.")
         else:
             limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
                           "thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
@@ -233,8 +235,9 @@ def main():
                           "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one; the capillary law (an exponential per step for each bridge across a gap), the kernel's checks "
-                      "and the per-step scan of bridge volumes for the neighbour range add the rest.")
+                      "dry one, which every pass pays for; the capillary law adds an exponential per step for each bridge "
+                      "across a gap (std::exp is about 9 % of the wet step in perf; a vectorised exponential would not round "
+                      "as std::exp does, so it would change the results), and the dry step got faster than the wet one.")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
                       "beyond, every pass over the contact table streams from DRAM shared with the other jobs. Fewer passes "

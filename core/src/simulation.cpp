@@ -431,7 +431,6 @@ void Simulation::build_gather_lists() {
 bool Simulation::uses_gather() const { return particles_.size() > 2048 && omp_get_max_threads() > 1; }
 
 void Simulation::assemble_forces() {
-  const std::size_t np = particles_.size();
   if (uses_gather()) gather_forces();
   else scatter_forces();
   assemble_wall_forces();
@@ -1016,7 +1015,8 @@ int Simulation::run() {
                         {"scene_file", scene_.file},
                         {"plugins", plugins},
                         {"command_line", options_.command_line},
-                        {"build", GRANFRAME_BUILD_FINGERPRINT}},
+                        {"build", GRANFRAME_BUILD_FINGERPRINT},
+                        {"vector_level", simd::name(simd::level())}},
                        {{"seed", static_cast<std::int64_t>(scene_.seed)}, {"threads", options_.threads},
                         {"n_particles", static_cast<std::int64_t>(particles_.owned())}});
     record_series();
