@@ -62,6 +62,31 @@ inline PairLoad pair_load(const double* n, const double* s, double fn) {
   return {-fn * n[0] + s[0], -fn * n[1] + s[1], -fn * n[2] + s[2],
           n[1] * s[2] - n[2] * s[1], n[2] * s[0] - n[0] * s[2], n[0] * s[1] - n[1] * s[0]};
 }
+
+// One pair row's geometry from the separation d = x_j - x_i (image shift included), the radii,
+// dv = v_j - v_i and both spins: the gap, the unit normal n = d/|d| and the relative velocity
+// of j's surface at the contact point, v_j + w_j x b_j - v_i - w_i x b_i with
+// b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n, i.e. dv - s x n with s = (rj + gap/2) w_j +
+// (ri + gap/2) w_i. One definition for the per-row loop and the block kernel, which must agree.
+struct RowGeometry {
+  double gap, nx, ny, nz, rx, ry, rz;
+};
+inline RowGeometry row_geometry(double dx, double dy, double dz, double ri, double rj, double dvx, double dvy, double dvz,
+                                double wix, double wiy, double wiz, double wjx, double wjy, double wjz) {
+  RowGeometry r;
+  const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+  r.gap = dist - ri - rj;
+  const double inv_dist = 1.0 / dist;
+  r.nx = dx * inv_dist;
+  r.ny = dy * inv_dist;
+  r.nz = dz * inv_dist;
+  const double bi = ri + 0.5 * r.gap, bj = rj + 0.5 * r.gap;
+  const double sx = bj * wjx + bi * wix, sy = bj * wjy + bi * wiy, sz = bj * wjz + bi * wiz;
+  r.rx = dvx - (sy * r.nz - sz * r.ny);
+  r.ry = dvy - (sz * r.nx - sx * r.nz);
+  r.rz = dvz - (sx * r.ny - sy * r.nx);
+  return r;
+}
 }  // namespace
 
 std::atomic<int>& Simulation::interrupt_flag() {
@@ -317,65 +342,82 @@ void Simulation::compute_geometry(ContactTable& t) {
     double* __restrict rel_v = reinterpret_cast<double*>(t.relative_velocity.data());
     std::uint8_t* __restrict active = t.active.data();
     const double Lx = L[0], Ly = L[1], Lz = L[2];
+    // Only pairs across a periodic face have an image shift; they come in runs (spatial order),
+    // so this branch is well predicted, and it saves three int-to-double conversions.
+    auto separation = [=](std::size_t c, double& dx, double& dy, double& dz) {
+      const double* xi = x + 3 * ti[c];
+      const double* xj = x + 3 * tj[c];
+      dx = xj[0] - xi[0];
+      dy = xj[1] - xi[1];
+      dz = xj[2] - xi[2];
+      const std::array<std::int8_t, 3> s = shift[c];
+      if (s[0] | s[1] | s[2]) {
+        dx += s[0] * Lx;
+        dy += s[1] * Ly;
+        dz += s[2] * Lz;
+      }
+    };
+    auto store = [=](std::size_t c, const RowGeometry& r) {
+      gap[c] = r.gap;
+      active[c] = r.gap < 0;
+      normal[3 * c] = r.nx;
+      normal[3 * c + 1] = r.ny;
+      normal[3 * c + 2] = r.nz;
+      rel_v[3 * c] = r.rx;
+      rel_v[3 * c + 1] = r.ry;
+      rel_v[3 * c + 2] = r.rz;
+    };
+    const simd::Level level = simd::level();
+    if (level == simd::Level::baseline) {
+      // Without AVX2 the staging of the block kernel costs more than two-wide vectors save.
+#pragma omp parallel for schedule(static) if (n > 4096)
+      for (std::size_t c = 0; c < n; ++c) {
+        const std::size_t i = ti[c], j = tj[c];
+        double dx, dy, dz;
+        separation(c, dx, dy, dz);
+        store(c, row_geometry(dx, dy, dz, radius[i], radius[j], v[3 * j] - v[3 * i], v[3 * j + 1] - v[3 * i + 1],
+                              v[3 * j + 2] - v[3 * i + 2], w[3 * i], w[3 * i + 1], w[3 * i + 2], w[3 * j], w[3 * j + 1],
+                              w[3 * j + 2]));
+      }
+      return;
+    }
     // Per block: j's rows (read at random) gathered into local arrays, scalar; then the block's
-    // arithmetic at once, vectorised by simd.hpp (one square root and one division per row bound
-    // the per-row loop); the arithmetic is the per-row loop's, in the same order.
-    simd::for_blocks(simd::level(), 0, n, 4096, [=](std::size_t b, std::size_t e) {
+    // arithmetic at once, vectorised by simd.hpp (the square root and division bound the per-row
+    // loop).
+    simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) {
       constexpr std::size_t B = simd::kBlock;
-      const double* __restrict xs = x;
-      const double* __restrict vs = v;
-      const double* __restrict ws = w;
-      const double* __restrict rs = radius;
-      const Index* __restrict is = ti;
-      const Index* __restrict js = tj;
-      const std::array<std::int8_t, 3>* __restrict shifts = shift;
-      double* __restrict gaps = gap;
-      double* __restrict normals = normal;
-      double* __restrict rel_vs = rel_v;
-      std::uint8_t* __restrict actives = active;
       // d = x_j - x_i (+ image shift), dv = v_j - v_i, and both spheres' radii and spins
       double d[3][B], dv[3][B], wi[3][B], wj[3][B], ri[B], rj[B];
       const std::size_t m = e - b;
       for (std::size_t k = 0; k < m; ++k) {
-        const std::size_t c = b + k, i = is[c], j = js[c];
-        double dx = xs[3 * j] - xs[3 * i], dy = xs[3 * j + 1] - xs[3 * i + 1], dz = xs[3 * j + 2] - xs[3 * i + 2];
-        // Only pairs across a periodic face have an image shift; they come in runs (spatial
-        // order), so this branch is well predicted, and it saves three int-to-double conversions.
-        const std::array<std::int8_t, 3> s = shifts[c];
-        if (s[0] | s[1] | s[2]) {
-          dx += s[0] * Lx;
-          dy += s[1] * Ly;
-          dz += s[2] * Lz;
-        }
-        d[0][k] = dx;
-        d[1][k] = dy;
-        d[2][k] = dz;
+        const std::size_t c = b + k, i = ti[c], j = tj[c];
+        separation(c, d[0][k], d[1][k], d[2][k]);
         for (int a = 0; a < 3; ++a) {
-          dv[a][k] = vs[3 * j + a] - vs[3 * i + a];
-          wi[a][k] = ws[3 * i + a];
-          wj[a][k] = ws[3 * j + a];
+          dv[a][k] = v[3 * j + a] - v[3 * i + a];
+          wi[a][k] = w[3 * i + a];
+          wj[a][k] = w[3 * j + a];
         }
-        ri[k] = rs[i];
-        rj[k] = rs[j];
+        ri[k] = radius[i];
+        rj[k] = radius[j];
       }
+      // Local restrict copies: stores through the closure's pointers would make the compiler
+      // reload them after every store, which keeps the loop scalar.
+      double* __restrict gaps = gap;
+      double* __restrict normals = normal;
+      double* __restrict rel_vs = rel_v;
+      std::uint8_t* __restrict actives = active;
       for (std::size_t k = 0; k < m; ++k) {
         const std::size_t c = b + k;
-        const double dist = std::sqrt(d[0][k] * d[0][k] + d[1][k] * d[1][k] + d[2][k] * d[2][k]);
-        const double g = dist - ri[k] - rj[k];
-        gaps[c] = g;
-        actives[c] = g < 0;
-        const double inv_dist = 1.0 / dist;
-        const double nx = d[0][k] * inv_dist, ny = d[1][k] * inv_dist, nz = d[2][k] * inv_dist;
-        normals[3 * c] = nx;
-        normals[3 * c + 1] = ny;
-        normals[3 * c + 2] = nz;
-        // v_j + w_j x b_j - v_i - w_i x b_i with b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n:
-        // v_j - v_i - s x n with s = (rj + gap/2) w_j + (ri + gap/2) w_i.
-        const double bi = ri[k] + 0.5 * g, bj = rj[k] + 0.5 * g;
-        const double sx = bj * wj[0][k] + bi * wi[0][k], sy = bj * wj[1][k] + bi * wi[1][k], sz = bj * wj[2][k] + bi * wi[2][k];
-        rel_vs[3 * c] = dv[0][k] - (sy * nz - sz * ny);
-        rel_vs[3 * c + 1] = dv[1][k] - (sz * nx - sx * nz);
-        rel_vs[3 * c + 2] = dv[2][k] - (sx * ny - sy * nx);
+        const RowGeometry r = row_geometry(d[0][k], d[1][k], d[2][k], ri[k], rj[k], dv[0][k], dv[1][k], dv[2][k], wi[0][k],
+                                           wi[1][k], wi[2][k], wj[0][k], wj[1][k], wj[2][k]);
+        gaps[c] = r.gap;
+        actives[c] = r.gap < 0;
+        normals[3 * c] = r.nx;
+        normals[3 * c + 1] = r.ny;
+        normals[3 * c + 2] = r.nz;
+        rel_vs[3 * c] = r.rx;
+        rel_vs[3 * c + 1] = r.ry;
+        rel_vs[3 * c + 2] = r.rz;
       }
     });
   } else {
