@@ -7,6 +7,8 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <unistd.h>
 #include <memory>
 
 namespace {
@@ -14,8 +16,8 @@ struct Output {
   int status;
   std::string text;
 };
-Output run(const std::string& args) {
-  const std::string cmd = std::string(GRANFRAME_EXE) + " " + args + " 2>&1";
+Output run(const std::string& args, const std::string& environment = "") {
+  const std::string cmd = environment + " " + std::string(GRANFRAME_EXE) + " " + args + " 2>&1";
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
   std::string text;
   std::array<char, 4096> buf;
@@ -76,4 +78,16 @@ TEST_CASE("the version flag prints the version", "[cli]") {
   const Output o = run("--version");
   CHECK(o.status == 0);
   CHECK(o.text.find("granframe ") == 0);
+}
+
+TEST_CASE("GRANFRAME_SIMD: a bad value is named in a warning and the run goes on at the CPU's level", "[cli][simd]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("granframe_simd_env_" + std::to_string(::getpid()));
+  const std::string out = dir.string();
+  const Output bad = run("run " + kScene + " --quiet -o " + out + " --set run.time=1e-5", "GRANFRAME_SIMD=avx1024");
+  CHECK(bad.status == 0);
+  CHECK(bad.text.find("GRANFRAME_SIMD=avx1024: expected baseline, avx2 or avx512") != std::string::npos);
+  const Output good = run("run " + kScene + " --quiet -o " + out + " --set run.time=1e-5", "GRANFRAME_SIMD=baseline");
+  CHECK(good.status == 0);
+  CHECK(good.text.find("GRANFRAME_SIMD") == std::string::npos);
+  std::filesystem::remove_all(dir);
 }
