@@ -240,8 +240,10 @@ def main():
                       "as std::exp does, so it would change the results), and the dry step got faster than the wet one.")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
-                      "beyond, every pass over the contact table streams from DRAM shared with the other jobs. Fewer passes "
-                      "(above) would flatten it.")
+                      "beyond, the random reads of particle j's rows miss the caches and the TLB (4 kB pages). Running the "
+                      "passes chunk by chunk, so that their columns stay in L2, does not help at 512 000 spheres; huge pages "
+                      "(GLIBC_TUNABLES=glibc.malloc.hugetlb=1) give 8 % there; and the 8000-sphere step, whose working set "
+                      "fits the caches, gained most from the vector units (docs/performance.md, fourth round).")
     if len(scaling) >= 2 and 1024 * (scaling[-1][3] - scaling[-2][3]) / (scaling[-1][0] - scaling[-2][0]) > 1000:
         limits.append("- **memory**: the contact table is about 70 % of it (3.8 candidate pairs per sphere, each with keys, "
                       "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags and the "
