@@ -87,6 +87,17 @@ inline RowGeometry row_geometry(double dx, double dy, double dz, double ri, doub
   r.rz = dvz - (sx * r.ny - sy * r.nx);
   return r;
 }
+inline void store_row_geometry(std::size_t c, const RowGeometry& r, double* __restrict gap, std::uint8_t* __restrict active,
+                               double* __restrict normal, double* __restrict rel_v) {
+  gap[c] = r.gap;
+  active[c] = r.gap < 0;
+  normal[3 * c] = r.nx;
+  normal[3 * c + 1] = r.ny;
+  normal[3 * c + 2] = r.nz;
+  rel_v[3 * c] = r.rx;
+  rel_v[3 * c + 1] = r.ry;
+  rel_v[3 * c + 2] = r.rz;
+}
 }  // namespace
 
 std::atomic<int>& Simulation::interrupt_flag() {
@@ -357,16 +368,6 @@ void Simulation::compute_geometry(ContactTable& t) {
         dz += s[2] * Lz;
       }
     };
-    auto store = [=](std::size_t c, const RowGeometry& r) {
-      gap[c] = r.gap;
-      active[c] = r.gap < 0;
-      normal[3 * c] = r.nx;
-      normal[3 * c + 1] = r.ny;
-      normal[3 * c + 2] = r.nz;
-      rel_v[3 * c] = r.rx;
-      rel_v[3 * c + 1] = r.ry;
-      rel_v[3 * c + 2] = r.rz;
-    };
     const simd::Level level = simd::level();
     if (level == simd::Level::baseline) {
       // Without AVX2 the staging of the block kernel costs more than two-wide vectors save.
@@ -375,9 +376,11 @@ void Simulation::compute_geometry(ContactTable& t) {
         const std::size_t i = ti[c], j = tj[c];
         double dx, dy, dz;
         separation(c, dx, dy, dz);
-        store(c, row_geometry(dx, dy, dz, radius[i], radius[j], v[3 * j] - v[3 * i], v[3 * j + 1] - v[3 * i + 1],
-                              v[3 * j + 2] - v[3 * i + 2], w[3 * i], w[3 * i + 1], w[3 * i + 2], w[3 * j], w[3 * j + 1],
-                              w[3 * j + 2]));
+        store_row_geometry(c,
+                           row_geometry(dx, dy, dz, radius[i], radius[j], v[3 * j] - v[3 * i], v[3 * j + 1] - v[3 * i + 1],
+                                        v[3 * j + 2] - v[3 * i + 2], w[3 * i], w[3 * i + 1], w[3 * i + 2], w[3 * j],
+                                        w[3 * j + 1], w[3 * j + 2]),
+                           gap, active, normal, rel_v);
       }
       return;
     }
@@ -400,25 +403,17 @@ void Simulation::compute_geometry(ContactTable& t) {
         ri[k] = radius[i];
         rj[k] = radius[j];
       }
-      // Local restrict copies: stores through the closure's pointers would make the compiler
-      // reload them after every store, which keeps the loop scalar.
+      // Local copies of the closure's pointers: stored through directly, they would be reloaded
+      // from the closure after every store, which keeps the loop scalar.
       double* __restrict gaps = gap;
+      std::uint8_t* __restrict actives = active;
       double* __restrict normals = normal;
       double* __restrict rel_vs = rel_v;
-      std::uint8_t* __restrict actives = active;
-      for (std::size_t k = 0; k < m; ++k) {
-        const std::size_t c = b + k;
-        const RowGeometry r = row_geometry(d[0][k], d[1][k], d[2][k], ri[k], rj[k], dv[0][k], dv[1][k], dv[2][k], wi[0][k],
-                                           wi[1][k], wi[2][k], wj[0][k], wj[1][k], wj[2][k]);
-        gaps[c] = r.gap;
-        actives[c] = r.gap < 0;
-        normals[3 * c] = r.nx;
-        normals[3 * c + 1] = r.ny;
-        normals[3 * c + 2] = r.nz;
-        rel_vs[3 * c] = r.rx;
-        rel_vs[3 * c + 1] = r.ry;
-        rel_vs[3 * c + 2] = r.rz;
-      }
+      for (std::size_t k = 0; k < m; ++k)
+        store_row_geometry(b + k,
+                           row_geometry(d[0][k], d[1][k], d[2][k], ri[k], rj[k], dv[0][k], dv[1][k], dv[2][k], wi[0][k],
+                                        wi[1][k], wi[2][k], wj[0][k], wj[1][k], wj[2][k]),
+                           gaps, actives, normals, rel_vs);
     });
   } else {
     for (std::size_t c = 0; c < n; ++c) {
