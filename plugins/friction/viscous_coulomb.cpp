@@ -24,7 +24,7 @@ constexpr double kNotInCone = 1e30;
 // The law at one contact in overlap, for the branch-free loops: the sliding velocity (vx, vy,
 // vz), the mobilisation the contract above defines, and the factor that turns the sliding
 // velocity into the force on i (0 at rest). inverse_mass is the spheres' shared compliance
-// (Limited only); 0 gives a cap of inf or NaN, which std::min(viscous, cap) ignores, as a branch
+// (Limited only); 0 gives a cap of inf or NaN, which simd::min(viscous, cap) ignores, as a branch
 // on inverse_mass > 0 would.
 struct Sliding {
   double vx, vy, vz, mobilisation, factor;
@@ -134,7 +134,7 @@ class ViscousCoulomb final : public Interaction {
       // candidate), selecting by the gap and the speed: a branch on the third of a dense
       // packing's candidates that are out of contact is one the predictor loses. Rows out of
       // contact or at rest get exactly 0; a sphere with compliance 0 (imposed motion) gives
-      // cap = inf or NaN, which std::min(viscous, cap) ignores, as the branch on inverse_mass > 0
+      // cap = inf or NaN, which simd::min(viscous, cap) ignores, as the branch on inverse_mass > 0
       // did. Per block of rows (simd.hpp): the rows are gathered into local arrays, the law's
       // square root and three divisions run vectorised over the block, the results are stored.
       // `list`: the overlapping rows that count_contacts listed in this pass (one thread; the
