@@ -44,18 +44,16 @@ class VelocityVerlet final : public Integrator {
     auto& p = ctx.particles;
     const std::size_t n = p.owned();
     const double h = 0.5 * dt_;
+    if (!predicted_) {
+      kick_drift(p, h, phase == Phase::integrate_first);
+      return;
+    }
+    // Predicted velocities: each sphere is updated on its own, parallel above the kernel's
+    // threshold, and the same numbers for any thread count.
+    const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
     if (phase == Phase::integrate_first) {
-      if (predicted_) {
-        v_half_.resize(n);
-        w_half_.resize(n);
-      }
-      if (!predicted_) {
-        kick_drift(p, h, true);
-        return;
-      }
-      // Each sphere is updated on its own: parallel above the kernel's threshold, and the same
-      // numbers for any thread count.
-      const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
+      v_half_.resize(n);
+      w_half_.resize(n);
 #pragma omp parallel for schedule(static) if (count > 4096)
       for (std::ptrdiff_t k = 0; k < count; ++k) {
         const std::size_t i = static_cast<std::size_t>(k);
@@ -64,7 +62,7 @@ class VelocityVerlet final : public Integrator {
           p.angular_velocity[i] += (h / p.inertia[i]) * p.torque[i];
         }
         p.position[i] += dt_ * p.velocity[i];
-        if (predicted_ && !p.is_fixed(i)) {
+        if (!p.is_fixed(i)) {
           v_half_[i] = p.velocity[i];
           w_half_[i] = p.angular_velocity[i];
           p.velocity[i] += (h / p.mass[i]) * p.force[i];
@@ -72,19 +70,12 @@ class VelocityVerlet final : public Integrator {
         }
       }
     } else {
-      if (!predicted_) {
-        kick_drift(p, h, false);
-        return;
-      }
-      const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
 #pragma omp parallel for schedule(static) if (count > 4096)
       for (std::ptrdiff_t k = 0; k < count; ++k) {
         const std::size_t i = static_cast<std::size_t>(k);
         if (p.is_fixed(i)) continue;
-        if (predicted_) {
-          p.velocity[i] = v_half_[i];
-          p.angular_velocity[i] = w_half_[i];
-        }
+        p.velocity[i] = v_half_[i];
+        p.angular_velocity[i] = w_half_[i];
         p.velocity[i] += (h / p.mass[i]) * p.force[i];
         p.angular_velocity[i] += (h / p.inertia[i]) * p.torque[i];
       }
