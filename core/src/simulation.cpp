@@ -58,7 +58,19 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 struct PairLoad {
   double fx, fy, fz, qx, qy, qz;
 };
-inline PairLoad pair_load(const double* n, const double* s, double fn) {
+// The pair table's columns the scatter and the gather read.
+struct PairForceColumns {
+  const std::uint8_t* active;
+  const double *fn_contact, *fn_cohesion, *normal, *ft, *gap;
+};
+PairForceColumns force_columns(const ContactTable& t) {
+  return {t.active.data(), t.fn_contact.data(), t.fn_cohesion.data(), reinterpret_cast<const double*>(t.normal.data()),
+          reinterpret_cast<const double*>(t.ft.data()), t.gap.data()};
+}
+inline PairLoad pair_load(const PairForceColumns& t, std::size_t c) {
+  const double* n = t.normal + 3 * c;
+  const double* s = t.ft + 3 * c;
+  const double fn = t.fn_contact[c] + t.fn_cohesion[c];
   return {-fn * n[0] + s[0], -fn * n[1] + s[1], -fn * n[2] + s[2],
           n[1] * s[2] - n[2] * s[1], n[2] * s[0] - n[0] * s[2], n[0] * s[1] - n[1] * s[0]};
 }
@@ -482,20 +494,15 @@ void Simulation::scatter_forces() {
   auto& t = pairs_;
   const std::size_t np = p.size(), nc = t.size();
   scatter_sum_.assign(6 * np, 0.0);
-  const std::uint8_t* __restrict active = t.active.data();
-  const double* __restrict fn_contact = t.fn_contact.data();
-  const double* __restrict fn_cohesion = t.fn_cohesion.data();
-  const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
-  const double* __restrict ft = reinterpret_cast<const double*>(t.ft.data());
-  const double* __restrict gap = t.gap.data();
+  const PairForceColumns cols = force_columns(t);
   const Index* __restrict ti = t.i.data();
   const Index* __restrict tj = t.j.data();
   const double* __restrict radius = p.radius.data();
   double* __restrict sum = scatter_sum_.data();
   for (std::size_t c = 0; c < nc; ++c) {
-    if (!active[c]) continue;  // only active contacts' forces reach the particles
-    const PairLoad l = pair_load(normal + 3 * c, ft + 3 * c, fn_contact[c] + fn_cohesion[c]);
-    const double half_gap = 0.5 * gap[c];
+    if (!cols.active[c]) continue;  // only active contacts' forces reach the particles
+    const PairLoad l = pair_load(cols, c);
+    const double half_gap = 0.5 * cols.gap[c];
     double* si = sum + 6 * ti[c];
     double* sj = sum + 6 * tj[c];
     const double arm_i = radius[ti[c]] + half_gap, arm_j = radius[tj[c]] + half_gap;
@@ -528,12 +535,7 @@ void Simulation::gather_forces() {
   auto& p = particles_;
   auto& t = pairs_;
   const std::size_t np = p.size();
-  const std::uint8_t* __restrict active = t.active.data();
-  const double* __restrict fn_contact = t.fn_contact.data();
-  const double* __restrict fn_cohesion = t.fn_cohesion.data();
-  const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
-  const double* __restrict ft = reinterpret_cast<const double*>(t.ft.data());
-  const double* __restrict gap = t.gap.data();
+  const PairForceColumns cols = force_columns(t);
   const std::uint32_t* __restrict start = gather_start_.data();
   const std::uint32_t* __restrict slot = gather_slot_.data();
   const double* __restrict radius = p.radius.data();
@@ -545,13 +547,13 @@ void Simulation::gather_forces() {
     const double r = radius[i];
     for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
       const std::uint32_t c = slot[k] >> 1;
-      if (!active[c]) continue;  // only active contacts' forces reach the particles
+      if (!cols.active[c]) continue;  // only active contacts' forces reach the particles
       const double sign = (slot[k] & 1) ? -1.0 : 1.0;  // exact: the sums equal those of +-f
-      const PairLoad l = pair_load(normal + 3 * c, ft + 3 * c, fn_contact[c] + fn_cohesion[c]);
+      const PairLoad l = pair_load(cols, c);
       fx += sign * l.fx;
       fy += sign * l.fy;
       fz += sign * l.fz;
-      const double arm = r + 0.5 * gap[c];
+      const double arm = r + 0.5 * cols.gap[c];
       tx += arm * l.qx;
       ty += arm * l.qy;
       tz += arm * l.qz;
