@@ -96,7 +96,7 @@ void ParticleStore::rebuild_id_map() {
   for (std::size_t k = 0; k < id.size(); ++k) id_to_local_[id[k]] = static_cast<Index>(k);
 }
 
-// Parallel with the same static split over spheres as the integrator and the force gather: each
+// Parallel with the same static split over spheres as the integrator and the force scatter: each
 // thread clears the rows it will write, so they stay in its core's cache (cleared by one thread,
 // the other's rows had to travel back between cores every step).
 void ParticleStore::clear_forces() {

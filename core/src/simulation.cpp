@@ -54,11 +54,11 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 
 // What a pair row hands its particles: the force on i, -fn n + ft (fn = fn_contact + fn_cohesion),
 // and n x ft, from which each side's torque is (R_side + gap/2) n x ft (b_i x ft = b_j x (-ft)).
-// One definition for the scatter and the gather, whose sums must agree bit for bit.
+// One definition for every place the scatter adds a row, whose sums must agree bit for bit.
 struct PairLoad {
   double fx, fy, fz, qx, qy, qz;
 };
-// The pair table's columns the scatter and the gather read.
+// The pair table's columns the scatter reads.
 struct PairForceColumns {
   const std::uint8_t* active;
   const double *fn_contact, *fn_cohesion, *normal, *ft, *gap;
@@ -338,14 +338,14 @@ void Simulation::neighbour_phase(bool force_rebuild) {
   neighbours_.build(particles_, domain_, range, candidates_, wall_candidates_);
   pairs_.rebuild(candidates_, particles_);
   wall_contacts_.rebuild(wall_candidates_, particles_);
-  build_gather_lists();
+  plan_assembly();
 }
 
 // Every candidate pair gets its gap, normal and relative velocity, also beyond the laws' range
 // (docs/step.md, contacts.hpp): a branch on the gap was mispredicted for a third
 // of the candidates of a dense packing, which cost more than the arithmetic it skipped, and with
 // every row defined the laws can run branch-free too (docs/performance.md). The pairs' reduced
-// masses are constant and filled at the rebuild (build_gather_lists). The loop works on raw
+// masses are constant and filled at the rebuild (plan_assembly). The loop works on raw
 // arrays (Vec3 is three contiguous doubles) so that the compiler keeps every base pointer in a
 // register instead of reloading it after each store.
 void Simulation::compute_geometry(ContactTable& t) {
@@ -442,14 +442,18 @@ void Simulation::compute_geometry(ContactTable& t) {
   }
 }
 
-// Forces go to particles by a gather over each particle's contacts in a fixed order (CSR built
-// at each rebuild): no atomics, and the sums do not depend on the thread count. Slot 2c + side
-// lists contact c for i (side 0: +force) and for j (side 1: -force). The gather reads the laws'
-// columns directly (pair_load; no per-contact pass to stage the forces first), each side's
-// torque with the gathering particle's own radius.
-void Simulation::build_gather_lists() {
+// Forces reach the particles by a scatter in table order (each row added to both of its
+// spheres), split among the threads by spheres: thread t owns a contiguous share of spheres and
+// the pair rows whose i is in it (the table is sorted by i). A sphere's force is summed in the
+// same order for any thread count, which is what makes the results bit-identical: first the rows
+// of earlier shares that name it as j, then its own share's rows, then later shares' rows, each
+// group in table order, i.e. exactly the order of the one-thread scatter. The rows of other
+// shares are listed per sphere here, at each rebuild; they are the only data a thread reads
+// from another's rows (6 % of the rows for 8000 spheres on two threads), where the per-sphere
+// gather this replaces read every contact's columns at random (docs/performance.md, fifth round).
+void Simulation::plan_assembly() {
   const std::size_t np = particles_.size(), nc = pairs_.size();
-  gather_rows_ = nc;
+  planned_rows_ = nc;
   // Constant between rebuilds: filled once here for every entry rather than at every step.
   {
     std::vector<double> inv_mass(np);
@@ -457,61 +461,93 @@ void Simulation::build_gather_lists() {
     for (std::size_t c = 0; c < nc; ++c)
       pairs_.reduced_mass[c] = 1.0 / (inv_mass[pairs_.i[c]] + inv_mass[pairs_.j[c]]);
   }
-  // One thread assembles by the scatter, which needs no lists (8 bytes per pair less).
-  if (!uses_gather()) {
-    std::vector<std::uint32_t>().swap(gather_start_);
-    std::vector<std::uint32_t>().swap(gather_slot_);
+  const int shares = np > 2048 ? std::max(1, omp_get_max_threads()) : 1;
+  // The shares are those of simd::for_blocks over the spheres (static schedule of blocks, as the
+  // integrator runs), so the thread that sums a sphere's force is the one that then moves it.
+  const std::size_t blocks = (np + simd::kBlock - 1) / simd::kBlock;
+  share_sphere_.assign(shares + 1, np);
+  share_row_.assign(shares + 1, nc);
+  for (int t = 0; t < shares; ++t) {
+    const std::size_t q = blocks / shares, r = blocks % shares;
+    const std::size_t first_block = t * q + std::min<std::size_t>(t, r);
+    share_sphere_[t] = std::min(np, first_block * simd::kBlock);
+    share_row_[t] = static_cast<std::size_t>(
+        std::lower_bound(pairs_.i.begin(), pairs_.i.end(), static_cast<Index>(share_sphere_[t])) - pairs_.i.begin());
+  }
+  if (shares == 1) {
+    std::vector<std::uint32_t>().swap(foreign_start_);
+    std::vector<std::uint32_t>().swap(foreign_row_);
     return;
   }
-  gather_start_.assign(np + 1, 0);
-  for (std::size_t c = 0; c < nc; ++c) {
-    ++gather_start_[pairs_.i[c] + 1];
-    ++gather_start_[pairs_.j[c] + 1];
-  }
-  for (std::size_t k = 0; k < np; ++k) gather_start_[k + 1] += gather_start_[k];
-  gather_slot_.resize(2 * nc);
-  std::vector<std::uint32_t> fill(gather_start_.begin(), gather_start_.end() - 1);
-  for (std::size_t c = 0; c < nc; ++c) {
-    gather_slot_[fill[pairs_.i[c]]++] = static_cast<std::uint32_t>(2 * c);
-    gather_slot_[fill[pairs_.j[c]]++] = static_cast<std::uint32_t>(2 * c + 1);
-  }
+  foreign_start_.assign(np + 1, 0);
+  auto for_each_foreign = [&](auto&& f) {
+    for (int t = 0; t < shares; ++t)
+      for (std::size_t c = share_row_[t]; c < share_row_[t + 1]; ++c) {
+        const std::size_t j = pairs_.j[c];
+        if (j < share_sphere_[t] || j >= share_sphere_[t + 1]) f(j, c);
+      }
+  };
+  for_each_foreign([&](std::size_t j, std::size_t) { ++foreign_start_[j + 1]; });
+  for (std::size_t k = 0; k < np; ++k) foreign_start_[k + 1] += foreign_start_[k];
+  foreign_row_.resize(foreign_start_[np]);
+  std::vector<std::uint32_t> fill(foreign_start_.begin(), foreign_start_.end() - 1);
+  for_each_foreign([&](std::size_t j, std::size_t c) { foreign_row_[fill[j]++] = static_cast<std::uint32_t>(c); });
 }
 
-bool Simulation::uses_gather() const { return particles_.size() > 2048 && omp_get_max_threads() > 1; }
-
 void Simulation::assemble_forces() {
-  if (uses_gather()) gather_forces();
-  else scatter_forces();
+  scatter_forces();
   assemble_wall_forces();
 }
 
-// One thread: one pass over the contacts in table order, adding each to both of its particles.
-// The contact columns stream instead of being read at random as in the gather, and the sums
-// are the gather's exactly: the gather lists slot a particle's contacts in increasing table
-// order, which is the order this loop adds them in, and both start each sum from zero.
-void Simulation::scatter_forces() {
-  auto& p = particles_;
-  auto& t = pairs_;
-  const std::size_t np = p.size(), nc = t.size();
-  scatter_sum_.assign(6 * np, 0.0);
-  const PairForceColumns cols = force_columns(t);
-  const Index* __restrict ti = t.i.data();
-  const Index* __restrict tj = t.j.data();
-  const double* __restrict radius = p.radius.data();
-  double* __restrict sum = scatter_sum_.data();
-  for (std::size_t c = 0; c < nc; ++c) {
+namespace {
+// One thread share of the scatter (plan_assembly). Foreign = false for a single share, whose
+// spheres are all its own: no foreign lists, no owner test. Plain pointer parameters, not a
+// closure, so that the compiler knows the sums' stores alias nothing it reads.
+struct ShareSpan {
+  std::size_t sphere_begin, sphere_end, row_begin, row_end;
+};
+template <bool Foreign>
+void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const Index* __restrict ti, const Index* __restrict tj,
+                   const double* __restrict radius, const std::uint32_t* __restrict foreign_start,
+                   const std::uint32_t* __restrict foreign_row, double* __restrict sum, double* __restrict pf,
+                   double* __restrict pt) {
+  const std::size_t p0 = span.sphere_begin, p1 = span.sphere_end, r0 = span.row_begin, r1 = span.row_end;
+  // Row c's load on its j sphere, added to j's sum s: the j side of the loop below, exactly.
+  auto add_to_j = [&](double* __restrict s, std::size_t c) {
+    const PairLoad l = pair_load(cols, c);
+    const double arm_j = radius[tj[c]] + 0.5 * cols.gap[c];
+    s[0] += -1.0 * l.fx;
+    s[1] += -1.0 * l.fy;
+    s[2] += -1.0 * l.fz;
+    s[3] += arm_j * l.qx;
+    s[4] += arm_j * l.qy;
+    s[5] += arm_j * l.qz;
+  };
+  // Earlier shares' rows first (a foreign list is in table order).
+  for (std::size_t i = p0; i < p1; ++i) {
+    double* s = sum + 6 * i;
+    s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
+    if constexpr (Foreign)
+      for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1] && foreign_row[f] < r0; ++f)
+        if (cols.active[foreign_row[f]]) add_to_j(s, foreign_row[f]);
+  }
+  for (std::size_t c = r0; c < r1; ++c) {
     if (!cols.active[c]) continue;  // only active contacts' forces reach the particles
     const PairLoad l = pair_load(cols, c);
     const double half_gap = 0.5 * cols.gap[c];
-    double* si = sum + 6 * ti[c];
-    double* sj = sum + 6 * tj[c];
-    const double arm_i = radius[ti[c]] + half_gap, arm_j = radius[tj[c]] + half_gap;
+    const std::size_t i = ti[c], j = tj[c];
+    double* si = sum + 6 * i;
+    const double arm_i = radius[i] + half_gap;
     si[0] += l.fx;
     si[1] += l.fy;
     si[2] += l.fz;
     si[3] += arm_i * l.qx;
     si[4] += arm_i * l.qy;
     si[5] += arm_i * l.qz;
+    if constexpr (Foreign)
+      if (j < p0 || j >= p1) continue;  // another share's sphere: its owner adds this row
+    double* sj = sum + 6 * j;
+    const double arm_j = radius[j] + half_gap;
     sj[0] += -1.0 * l.fx;
     sj[1] += -1.0 * l.fy;
     sj[2] += -1.0 * l.fz;
@@ -519,51 +555,42 @@ void Simulation::scatter_forces() {
     sj[4] += arm_j * l.qy;
     sj[5] += arm_j * l.qz;
   }
-  double* __restrict pf = reinterpret_cast<double*>(p.force.data());
-  double* __restrict pt = reinterpret_cast<double*>(p.torque.data());
-  for (std::size_t i = 0; i < np; ++i) {
-    pf[3 * i] += sum[6 * i];
-    pf[3 * i + 1] += sum[6 * i + 1];
-    pf[3 * i + 2] += sum[6 * i + 2];
-    pt[3 * i] += sum[6 * i + 3];
-    pt[3 * i + 1] += sum[6 * i + 4];
-    pt[3 * i + 2] += sum[6 * i + 5];
+  for (std::size_t i = p0; i < p1; ++i) {
+    double* s = sum + 6 * i;
+    if constexpr (Foreign)  // later shares' rows last
+      for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1]; ++f)
+        if (foreign_row[f] >= r1 && cols.active[foreign_row[f]]) add_to_j(s, foreign_row[f]);
+    pf[3 * i] += s[0];
+    pf[3 * i + 1] += s[1];
+    pf[3 * i + 2] += s[2];
+    pt[3 * i] += s[3];
+    pt[3 * i + 1] += s[4];
+    pt[3 * i + 2] += s[5];
   }
 }
+}  // namespace
 
-void Simulation::gather_forces() {
+void Simulation::scatter_forces() {
   auto& p = particles_;
   auto& t = pairs_;
-  const std::size_t np = p.size();
+  scatter_sum_.resize(6 * p.size());
   const PairForceColumns cols = force_columns(t);
-  const std::uint32_t* __restrict start = gather_start_.data();
-  const std::uint32_t* __restrict slot = gather_slot_.data();
-  const double* __restrict radius = p.radius.data();
-  double* __restrict pf = reinterpret_cast<double*>(p.force.data());
-  double* __restrict pt = reinterpret_cast<double*>(p.torque.data());
-#pragma omp parallel for schedule(static) if (np > 2048)
-  for (std::size_t i = 0; i < np; ++i) {
-    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
-    const double r = radius[i];
-    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-      const std::uint32_t c = slot[k] >> 1;
-      if (!cols.active[c]) continue;  // only active contacts' forces reach the particles
-      const double sign = (slot[k] & 1) ? -1.0 : 1.0;  // exact: the sums equal those of +-f
-      const PairLoad l = pair_load(cols, c);
-      fx += sign * l.fx;
-      fy += sign * l.fy;
-      fz += sign * l.fz;
-      const double arm = r + 0.5 * cols.gap[c];
-      tx += arm * l.qx;
-      ty += arm * l.qy;
-      tz += arm * l.qz;
-    }
-    pf[3 * i] += fx;
-    pf[3 * i + 1] += fy;
-    pf[3 * i + 2] += fz;
-    pt[3 * i] += tx;
-    pt[3 * i + 1] += ty;
-    pt[3 * i + 2] += tz;
+  double* pf = reinterpret_cast<double*>(p.force.data());
+  double* pt = reinterpret_cast<double*>(p.torque.data());
+  const int shares = static_cast<int>(share_sphere_.size()) - 1;
+  auto span = [&](int k) { return ShareSpan{share_sphere_[k], share_sphere_[k + 1], share_row_[k], share_row_[k + 1]}; };
+  if (shares == 1) {
+    scatter_share<false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), nullptr, nullptr, scatter_sum_.data(), pf, pt);
+    return;
+  }
+  // The laws have finished every row, so the shares need no barrier between them. Should the
+  // runtime give fewer threads than planned, a thread takes several shares: same sums.
+#pragma omp parallel num_threads(shares)
+  {
+    const int n = omp_get_num_threads();
+    for (int k = omp_get_thread_num(); k < shares; k += n)
+      scatter_share<true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), foreign_start_.data(), foreign_row_.data(),
+                          scatter_sum_.data(), pf, pt);
   }
 }
 
@@ -586,7 +613,7 @@ void Simulation::interaction_phase() {
   for (auto& w : domain_.walls) w.force.setZero();
   auto t0 = Clock::now();
   // A component may rebuild the table between neighbour builds (the liquid adds its bonds).
-  if (gather_rows_ != pairs_.size()) build_gather_lists();
+  if (planned_rows_ != pairs_.size()) plan_assembly();
   compute_geometry(pairs_);
   compute_geometry(wall_contacts_);
   timers_.add(t_geometry_, since(t0));

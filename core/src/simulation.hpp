@@ -111,10 +111,8 @@ class Simulation {
   void compute_geometry(ContactTable& t);
   void assemble_forces();
   void scatter_forces();
-  bool uses_gather() const;  // several threads and enough spheres: the parallel gather assembles
-  void gather_forces();
   void assemble_wall_forces();
-  void build_gather_lists();
+  void plan_assembly();
   double interaction_range() const;
   void record_series();
   void fire_observers(const std::string& at);
@@ -147,11 +145,15 @@ class Simulation {
   NeighbourSearch neighbours_;
   std::vector<PairCandidate> candidates_, wall_candidates_;
   double range_ = 0;  // largest law range at this step
-  // Force assembly scratch, sized at each neighbour rebuild.
-  std::vector<std::uint32_t> gather_start_;
-  std::vector<std::uint32_t> gather_slot_;
-  std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums of the serial assembly
-  std::size_t gather_rows_ = 0;  // pair-table size the lists and reduced masses were built for
+  // Force assembly plan (plan_assembly, at each rebuild of the pair table): thread share k sums
+  // the forces of spheres [share_sphere_[k], share_sphere_[k+1]) over the rows
+  // [share_row_[k], share_row_[k+1]); foreign_row_ lists per sphere (CSR, foreign_start_) the
+  // rows of other shares that name it as j, in table order (empty with one share).
+  std::vector<std::size_t> share_sphere_, share_row_;
+  std::vector<std::uint32_t> foreign_start_;
+  std::vector<std::uint32_t> foreign_row_;
+  std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
+  std::size_t planned_rows_ = 0;     // pair-table size the plan and reduced masses were made for
 
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;

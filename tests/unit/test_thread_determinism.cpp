@@ -8,7 +8,9 @@
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <random>
+#include <vector>
 
 using namespace granframe;
 
@@ -23,17 +25,23 @@ std::string packing_scene(const std::string& friction_options = "") {
   constexpr double kSpacing = 0.99e-3;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::string particles;
+  std::vector<std::string> lines;
   for (int i = 0; i < kSide; ++i)
     for (int j = 0; j < kSide; ++j)
       for (int k = 0; k < kSide; ++k) {
         const double radius = (i + j + k) % 2 ? 0.5e-3 : 0.49e-3;
-        particles += fmt::format(
+        lines.push_back(fmt::format(
             "  - add: {{position: [{:.9g}, {:.9g}, {:.9g}], radius: {}, velocity: [{:.6f}, {:.6f}, {:.6f}], "
             "angular_velocity: [{:.3f}, {:.3f}, {:.3f}]}}\n",
             kSpacing * (i + 0.5) + 2e-6 * u(rng), kSpacing * (j + 0.5) + 2e-6 * u(rng), kSpacing * (k + 0.5) + 2e-6 * u(rng),
-            radius, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng), 20 * u(rng), 20 * u(rng), 20 * u(rng));
+            radius, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng), 20 * u(rng), 20 * u(rng), 20 * u(rng)));
       }
+  // Listed (hence numbered) in random order, as a packing file is: after the spatial sort, a
+  // pair's lower id is then as often its higher index, and the force assembly's shares get rows
+  // naming spheres of earlier and of later shares.
+  std::shuffle(lines.begin(), lines.end(), rng);
+  std::string particles;
+  for (const auto& l : lines) particles += l;
   const double length = kSide * kSpacing;
   return fmt::format(R"(
 granframe: 1
@@ -85,7 +93,7 @@ struct LevelGuard {
 
 }  // namespace
 
-TEST_CASE("a wet periodic packing evolves bit for bit the same with 1 and 2 threads", "[threads][determinism]") {
+TEST_CASE("a wet periodic packing evolves bit for bit the same with 1, 2 and 3 threads", "[threads][determinism]") {
   constexpr int kSteps = 60;
   const State one = run_with(1, kSteps);
   const State two = run_with(2, kSteps);
@@ -94,7 +102,12 @@ TEST_CASE("a wet periodic packing evolves bit for bit the same with 1 and 2 thre
   REQUIRE(one.active > 4096);
   REQUIRE(one.active == two.active);
   REQUIRE(one.id == two.id);  // same spatial order
-  CHECK(differing_spheres(one, two) == 0);  // exact equality: the gather sums in a fixed order, no atomics
+  // exact equality: the scatter sums each sphere's rows in table order whatever the shares
+  CHECK(differing_spheres(one, two) == 0);
+  // Three shares: the middle one's spheres get rows from an earlier and from a later share.
+  const State three = run_with(3, kSteps);
+  REQUIRE(three.id == one.id);
+  CHECK(differing_spheres(one, three) == 0);
 }
 
 // The block kernels (geometry, friction, the integrator) compiled for AVX2 and AVX-512 must give
