@@ -99,8 +99,16 @@ inline RowGeometry row_geometry(double dx, double dy, double dz, double ri, doub
   r.rz = dvz - (sx * r.ny - sy * r.nx);
   return r;
 }
-inline void store_row_geometry(std::size_t c, const RowGeometry& r, double* __restrict gap, std::uint8_t* __restrict active,
-                               double* __restrict normal, double* __restrict rel_v) {
+struct RowOutputs {
+  double* gap;
+  std::uint8_t* active;
+  double *normal, *rel_v, *fn_contact, *fn_cohesion, *ft;
+};
+inline void store_row_geometry(std::size_t c, const RowGeometry& r, const RowOutputs& out) {
+  double* __restrict gap = out.gap;
+  std::uint8_t* __restrict active = out.active;
+  double* __restrict normal = out.normal;
+  double* __restrict rel_v = out.rel_v;
   gap[c] = r.gap;
   active[c] = r.gap < 0;
   normal[3 * c] = r.nx;
@@ -204,6 +212,7 @@ void Simulation::make_components() {
   t_geometry_ = timers_.slot("(kernel) contact geometry");
   t_assembly_ = timers_.slot("(kernel) force assembly");
   t_events_ = timers_.slot("(kernel) contact events");
+  t_reset_ = timers_.slot("(kernel) force and contact reset");
   t_output_ = timers_.slot("(kernel) series, observers, checks, progress");
   for (auto& c : owned_)
     timer_of_[c.get()] = timers_.slot(c->type() + (c->name() != c->type() ? " '" + c->name() + "'" : ""));
@@ -360,10 +369,13 @@ void Simulation::compute_geometry(ContactTable& t) {
     const Index* __restrict ti = t.i.data();
     const Index* __restrict tj = t.j.data();
     const std::array<std::int8_t, 3>* __restrict shift = t.shift.data();
-    double* __restrict gap = t.gap.data();
-    double* __restrict normal = reinterpret_cast<double*>(t.normal.data());
-    double* __restrict rel_v = reinterpret_cast<double*>(t.relative_velocity.data());
-    std::uint8_t* __restrict active = t.active.data();
+    const RowOutputs out{t.gap.data(),
+                         t.active.data(),
+                         reinterpret_cast<double*>(t.normal.data()),
+                         reinterpret_cast<double*>(t.relative_velocity.data()),
+                         t.fn_contact.data(),
+                         t.fn_cohesion.data(),
+                         reinterpret_cast<double*>(t.ft.data())};
     const double Lx = L[0], Ly = L[1], Lz = L[2];
     // Only pairs across a periodic face have an image shift; they come in runs (spatial order),
     // so this branch is well predicted, and it saves three int-to-double conversions.
@@ -392,7 +404,9 @@ void Simulation::compute_geometry(ContactTable& t) {
                            row_geometry(dx, dy, dz, radius[i], radius[j], v[3 * j] - v[3 * i], v[3 * j + 1] - v[3 * i + 1],
                                         v[3 * j + 2] - v[3 * i + 2], w[3 * i], w[3 * i + 1], w[3 * i + 2], w[3 * j],
                                         w[3 * j + 1], w[3 * j + 2]),
-                           gap, active, normal, rel_v);
+                           out);
+        out.fn_contact[c] = out.fn_cohesion[c] = 0.0;
+        out.ft[3 * c] = out.ft[3 * c + 1] = out.ft[3 * c + 2] = 0.0;
       }
       return;
     }
@@ -415,17 +429,19 @@ void Simulation::compute_geometry(ContactTable& t) {
         ri[k] = radius[i];
         rj[k] = radius[j];
       }
-      // Local copies of the closure's pointers: stored through directly, they would be reloaded
+      // A local copy of the closure's pointers: stored through directly, they would be reloaded
       // from the closure after every store, which keeps the loop scalar.
-      double* __restrict gaps = gap;
-      std::uint8_t* __restrict actives = active;
-      double* __restrict normals = normal;
-      double* __restrict rel_vs = rel_v;
+      const RowOutputs o = out;
       for (std::size_t k = 0; k < m; ++k)
         store_row_geometry(b + k,
                            row_geometry(d[0][k], d[1][k], d[2][k], ri[k], rj[k], dv[0][k], dv[1][k], dv[2][k], wi[0][k],
                                         wi[1][k], wi[2][k], wj[0][k], wj[1][k], wj[2][k]),
-                           gaps, actives, normals, rel_vs);
+                           o);
+      // The rows' force slots cleared for the laws to fill: ContactTable::begin_step's work for
+      // the pair table, in this pass instead of one more over 41 bytes a row.
+      std::fill(o.fn_contact + b, o.fn_contact + e, 0.0);
+      std::fill(o.fn_cohesion + b, o.fn_cohesion + e, 0.0);
+      std::fill(o.ft + 3 * b, o.ft + 3 * e, 0.0);
     });
   } else {
     for (std::size_t c = 0; c < n; ++c) {
@@ -608,10 +624,12 @@ void Simulation::assemble_wall_forces() {
 }
 
 void Simulation::interaction_phase() {
-  pairs_.begin_step();
-  wall_contacts_.begin_step();
-  for (auto& w : domain_.walls) w.force.setZero();
+  // The pair table's force slots are cleared by compute_geometry, in its pass.
   auto t0 = Clock::now();
+  wall_contacts_.begin_step();
+  timers_.add(t_reset_, since(t0));
+  for (auto& w : domain_.walls) w.force.setZero();
+  t0 = Clock::now();
   // A component may rebuild the table between neighbour builds (the liquid adds its bonds).
   if (planned_rows_ != pairs_.size()) plan_assembly();
   compute_geometry(pairs_);
@@ -663,7 +681,9 @@ void Simulation::step() {
   auto t0 = Clock::now();
   neighbour_phase();
   timers_.add(t_neighbour_, since(t0));
+  t0 = Clock::now();
   particles_.clear_forces();
+  timers_.add(t_reset_, since(t0));
   run_phase(Phase::pre_force);
   interaction_phase();
   run_phase(Phase::post_force);

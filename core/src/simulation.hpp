@@ -168,7 +168,7 @@ class Simulation {
   std::unique_ptr<Results> results_;
   TimerTable timers_;
   std::unordered_map<const Component*, int> timer_of_;
-  int t_neighbour_ = 0, t_geometry_ = 0, t_assembly_ = 0, t_events_ = 0, t_output_ = 0, t_integrity_ = 0;
+  int t_neighbour_ = 0, t_geometry_ = 0, t_assembly_ = 0, t_events_ = 0, t_reset_ = 0, t_output_ = 0, t_integrity_ = 0;
   std::chrono::steady_clock::time_point wall_start_, last_flush_, last_progress_, last_checkpoint_;
   std::size_t resume_stage_ = 0;  // first stage to run (its actions already ran before the checkpoint)
   bool resumed_ = false;

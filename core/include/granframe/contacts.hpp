@@ -78,7 +78,8 @@ class ContactTable {
   // Rewrites i, j after the particle store was permuted (keys are unchanged).
   void remap_local(const ParticleStore& particles);
 
-  // Clears forces and sets active = false; the kernel calls it before the geometry pass.
+  // Clears forces and sets active = false. The kernel calls it for the wall table before the
+  // geometry pass; the pair table's geometry pass does the same work in its own loop.
   void begin_step();
   // Compares active against was_active and fills made/broken (table indices, ascending).
   void detect_events();
