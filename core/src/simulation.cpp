@@ -491,8 +491,9 @@ void Simulation::plan_assembly() {
         std::lower_bound(pairs_.i.begin(), pairs_.i.end(), static_cast<Index>(share_sphere_[t])) - pairs_.i.begin());
   }
   if (shares == 1) {
-    std::vector<std::uint32_t>().swap(foreign_start_);
-    std::vector<std::uint32_t>().swap(foreign_row_);
+    for (auto* v : {&foreign_start_, &foreign_row_, &handover_row_, &handover_slot_}) std::vector<std::uint32_t>().swap(*v);
+    std::vector<double>().swap(handover_load_);
+    std::vector<std::uint8_t>().swap(handover_active_);
     return;
   }
   foreign_start_.assign(np + 1, 0);
@@ -508,6 +509,25 @@ void Simulation::plan_assembly() {
   foreign_row_.resize(foreign_start_[np]);
   std::vector<std::uint32_t> fill(foreign_start_.begin(), foreign_start_.end() - 1);
   for_each_foreign([&](std::size_t j, std::size_t c) { foreign_row_[fill[j]++] = static_cast<std::uint32_t>(c); });
+  // Each share's outgoing rows in table order, with the slot of the receiver's list they fill.
+  handover_start_.assign(shares + 1, 0);
+  handover_row_.resize(foreign_row_.size());
+  handover_slot_.resize(foreign_row_.size());
+  std::vector<std::uint32_t> slot_of_row(nc, 0);
+  for (std::uint32_t f = 0; f < foreign_row_.size(); ++f) slot_of_row[foreign_row_[f]] = f;
+  std::size_t n = 0;
+  for (int t = 0; t < shares; ++t) {
+    handover_start_[t] = n;
+    for (std::size_t c = share_row_[t]; c < share_row_[t + 1]; ++c) {
+      const std::size_t j = pairs_.j[c];
+      if (j >= share_sphere_[t] && j < share_sphere_[t + 1]) continue;
+      handover_row_[n] = static_cast<std::uint32_t>(c);
+      handover_slot_[n++] = slot_of_row[c];
+    }
+  }
+  handover_start_[shares] = n;
+  handover_load_.resize(6 * foreign_row_.size());
+  handover_active_.resize(foreign_row_.size());
 }
 
 void Simulation::assemble_forces() {
@@ -522,22 +542,47 @@ namespace {
 struct ShareSpan {
   std::size_t sphere_begin, sphere_end, row_begin, row_end;
 };
-template <bool Foreign>
-void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const Index* __restrict ti, const Index* __restrict tj,
-                   const double* __restrict radius, const std::uint32_t* __restrict foreign_start,
-                   const std::uint32_t* __restrict foreign_row, double* __restrict sum, double* __restrict pf,
-                   double* __restrict pt) {
-  const std::size_t p0 = span.sphere_begin, p1 = span.sphere_end, r0 = span.row_begin, r1 = span.row_end;
-  // Row c's load on its j sphere, added to j's sum s: the j side of the loop below, exactly.
-  auto add_to_j = [&](double* __restrict s, std::size_t c) {
+// The hand-over between shares: an outgoing row's load on its j sphere, as the j side of the
+// loop in scatter_share computes it, packed into the slot of the receiver's foreign list.
+struct Handover {
+  const std::uint32_t *start, *row, *slot;  // per share: outgoing rows (table order) and slots
+  const std::uint32_t *foreign_start, *foreign_row;  // per sphere: incoming rows, table order
+  double* load;                                      // 6 per slot
+  std::uint8_t* active;                              // per slot
+};
+
+void pack_handover(int share, const Handover& h, const PairForceColumns& cols, const Index* __restrict tj,
+                   const double* __restrict radius) {
+  double* __restrict load = h.load;
+  std::uint8_t* __restrict active = h.active;
+  for (std::uint32_t k = h.start[share]; k < h.start[share + 1]; ++k) {
+    const std::size_t c = h.row[k], f = h.slot[k];
+    active[f] = cols.active[c];
+    if (!cols.active[c]) continue;
     const PairLoad l = pair_load(cols, c);
     const double arm_j = radius[tj[c]] + 0.5 * cols.gap[c];
-    s[0] += -1.0 * l.fx;
-    s[1] += -1.0 * l.fy;
-    s[2] += -1.0 * l.fz;
-    s[3] += arm_j * l.qx;
-    s[4] += arm_j * l.qy;
-    s[5] += arm_j * l.qz;
+    double* s = load + 6 * f;
+    s[0] = -1.0 * l.fx;
+    s[1] = -1.0 * l.fy;
+    s[2] = -1.0 * l.fz;
+    s[3] = arm_j * l.qx;
+    s[4] = arm_j * l.qy;
+    s[5] = arm_j * l.qz;
+  }
+}
+
+template <bool Foreign>
+void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const Index* __restrict ti, const Index* __restrict tj,
+                   const double* __restrict radius, const Handover& h, double* __restrict sum, double* __restrict pf,
+                   double* __restrict pt) {
+  const std::size_t p0 = span.sphere_begin, p1 = span.sphere_end, r0 = span.row_begin, r1 = span.row_end;
+  const std::uint32_t* __restrict foreign_start = h.foreign_start;
+  const std::uint32_t* __restrict foreign_row = h.foreign_row;
+  const double* __restrict load = h.load;
+  const std::uint8_t* __restrict load_active = h.active;
+  // A packed load added to a sum: the same additions, in the same order, as adding the row here.
+  auto add_handed_over = [&](double* __restrict s, std::size_t f) {
+    for (int a = 0; a < 6; ++a) s[a] += load[6 * f + a];
   };
   // Earlier shares' rows first (a foreign list is in table order).
   for (std::size_t i = p0; i < p1; ++i) {
@@ -545,7 +590,7 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
     s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
     if constexpr (Foreign)
       for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1] && foreign_row[f] < r0; ++f)
-        if (cols.active[foreign_row[f]]) add_to_j(s, foreign_row[f]);
+        if (load_active[f]) add_handed_over(s, f);
   }
   for (std::size_t c = r0; c < r1; ++c) {
     if (!cols.active[c]) continue;  // only active contacts' forces reach the particles
@@ -575,7 +620,7 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
     double* s = sum + 6 * i;
     if constexpr (Foreign)  // later shares' rows last
       for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1]; ++f)
-        if (foreign_row[f] >= r1 && cols.active[foreign_row[f]]) add_to_j(s, foreign_row[f]);
+        if (foreign_row[f] >= r1 && load_active[f]) add_handed_over(s, f);
     pf[3 * i] += s[0];
     pf[3 * i + 1] += s[1];
     pf[3 * i + 2] += s[2];
@@ -595,18 +640,23 @@ void Simulation::scatter_forces() {
   double* pt = reinterpret_cast<double*>(p.torque.data());
   const int shares = static_cast<int>(share_sphere_.size()) - 1;
   auto span = [&](int k) { return ShareSpan{share_sphere_[k], share_sphere_[k + 1], share_row_[k], share_row_[k + 1]}; };
+  const Handover h{handover_start_.data(), handover_row_.data(),  handover_slot_.data(),  foreign_start_.data(),
+                   foreign_row_.data(),    handover_load_.data(), handover_active_.data()};
   if (shares == 1) {
-    scatter_share<false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), nullptr, nullptr, scatter_sum_.data(), pf, pt);
+    scatter_share<false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt);
     return;
   }
-  // The laws have finished every row, so the shares need no barrier between them. Should the
-  // runtime give fewer threads than planned, a thread takes several shares: same sums.
+  // Should the runtime give fewer threads than planned, a thread takes several shares: same sums.
+  // The rows that name another share's sphere are handed over packed, so that a thread reads a
+  // few contiguous lines written by the other core rather than a line of each of the row's
+  // columns (on this machine a line moving between cores costs more than the row's arithmetic).
 #pragma omp parallel num_threads(shares)
   {
     const int n = omp_get_num_threads();
+    for (int k = omp_get_thread_num(); k < shares; k += n) pack_handover(k, h, cols, t.j.data(), p.radius.data());
+#pragma omp barrier
     for (int k = omp_get_thread_num(); k < shares; k += n)
-      scatter_share<true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), foreign_start_.data(), foreign_row_.data(),
-                          scatter_sum_.data(), pf, pt);
+      scatter_share<true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt);
   }
 }
 

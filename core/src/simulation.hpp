@@ -152,6 +152,12 @@ class Simulation {
   std::vector<std::size_t> share_sphere_, share_row_;
   std::vector<std::uint32_t> foreign_start_;
   std::vector<std::uint32_t> foreign_row_;
+  // The hand-over: share k's outgoing rows [handover_start_[k], handover_start_[k+1]) of
+  // handover_row_ fill slot handover_slot_ (a position in foreign_row_) of handover_load_
+  // (6 doubles) and handover_active_, each step before the shares sum.
+  std::vector<std::uint32_t> handover_start_, handover_row_, handover_slot_;
+  std::vector<double> handover_load_;
+  std::vector<std::uint8_t> handover_active_;
   std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
   std::size_t planned_rows_ = 0;     // pair-table size the plan and reduced masses were made for
 
