@@ -40,6 +40,7 @@ void ContactTable::resize(std::size_t n) {
 
 void ContactTable::rebuild(std::span<const PairCandidate> candidates,
                            const ParticleStore& particles) {
+  thread_rows.clear();  // the rows change: the kernel splits them again (Simulation::plan_assembly)
   struct Entry {
     GlobalId ki, kj;
     PairCandidate pc;

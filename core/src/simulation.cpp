@@ -412,19 +412,41 @@ void Simulation::compute_geometry(ContactTable& t) {
     }
     // Per block: j's rows (read at random) gathered into local arrays, scalar; then the block's
     // arithmetic at once, vectorised by simd.hpp (the square root and division bound the per-row
-    // loop).
-    simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) {
+    // loop). `ghost`: where a row names another share's sphere j (several threads), j's position,
+    // velocity and spin come from the packed copy its owner made (plan_assembly's slots), taken
+    // in row order through the cursor.
+    struct GhostCursor {
+      const std::uint32_t *row, *slot;
+      std::uint32_t at, end;
+      const double* copy;  // 9 per slot: x, v, w
+    };
+    auto block = [=](std::size_t b, std::size_t e, GhostCursor* ghost) {
       constexpr std::size_t B = simd::kBlock;
       // d = x_j - x_i (+ image shift), dv = v_j - v_i, and both spheres' radii and spins
       double d[3][B], dv[3][B], wi[3][B], wj[3][B], ri[B], rj[B];
       const std::size_t m = e - b;
       for (std::size_t k = 0; k < m; ++k) {
         const std::size_t c = b + k, i = ti[c], j = tj[c];
-        separation(c, d[0][k], d[1][k], d[2][k]);
+        const double *xj = x + 3 * j, *vj = v + 3 * j, *wsj = w + 3 * j;
+        if (ghost && ghost->at < ghost->end && ghost->row[ghost->at] == c) {
+          xj = ghost->copy + 9 * ghost->slot[ghost->at++];
+          vj = xj + 3;
+          wsj = xj + 6;
+        }
+        const double* xi = x + 3 * i;
+        d[0][k] = xj[0] - xi[0];
+        d[1][k] = xj[1] - xi[1];
+        d[2][k] = xj[2] - xi[2];
+        const std::array<std::int8_t, 3> s = shift[c];
+        if (s[0] | s[1] | s[2]) {  // as in separation()
+          d[0][k] += s[0] * Lx;
+          d[1][k] += s[1] * Ly;
+          d[2][k] += s[2] * Lz;
+        }
         for (int a = 0; a < 3; ++a) {
-          dv[a][k] = v[3 * j + a] - v[3 * i + a];
+          dv[a][k] = vj[a] - v[3 * i + a];
           wi[a][k] = w[3 * i + a];
-          wj[a][k] = w[3 * j + a];
+          wj[a][k] = wsj[a];
         }
         ri[k] = radius[i];
         rj[k] = radius[j];
@@ -442,7 +464,40 @@ void Simulation::compute_geometry(ContactTable& t) {
       std::fill(o.fn_contact + b, o.fn_contact + e, 0.0);
       std::fill(o.fn_cohesion + b, o.fn_cohesion + e, 0.0);
       std::fill(o.ft + 3 * b, o.ft + 3 * e, 0.0);
-    });
+    };
+    const int shares = static_cast<int>(share_sphere_.size()) - 1;
+    if (shares <= 1 || planned_rows_ != n) {
+      simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) { block(b, e, nullptr); });
+      return;
+    }
+    // Several shares: each thread first copies, for the rows of other shares that name its
+    // spheres, their position, velocity and spin into the rows' slots; then computes its own
+    // share's rows (those of the force assembly), reading other shares' spheres only from
+    // those copies: a few contiguous lines move between the cores instead of each sphere's
+    // lines, which the owner would then have to take back before moving the sphere.
+    ghost_copy_.resize(9 * foreign_row_.size());
+    double* copy = ghost_copy_.data();
+    const std::uint32_t* foreign_start = foreign_start_.data();
+#pragma omp parallel num_threads(shares)
+    {
+      const int nt = omp_get_num_threads();
+      for (int k = omp_get_thread_num(); k < shares; k += nt)
+        for (std::size_t i = share_sphere_[k]; i < share_sphere_[k + 1]; ++i)
+          for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1]; ++f)
+            for (int a = 0; a < 3; ++a) {
+              copy[9 * f + a] = x[3 * i + a];
+              copy[9 * f + 3 + a] = v[3 * i + a];
+              copy[9 * f + 6 + a] = w[3 * i + a];
+            }
+#pragma omp barrier
+      for (int k = omp_get_thread_num(); k < shares; k += nt) {
+        GhostCursor cursor{handover_row_.data(), handover_slot_.data(), handover_start_[k], handover_start_[k + 1], copy};
+        for (std::size_t b = share_row_[k]; b < share_row_[k + 1]; b += simd::kBlock) {
+          const std::size_t e = std::min(share_row_[k + 1], b + simd::kBlock);
+          simd::run(level, [&] { block(b, e, &cursor); });
+        }
+      }
+    }
   } else {
     for (std::size_t c = 0; c < n; ++c) {
       const Index i = t.i[c];
@@ -490,6 +545,8 @@ void Simulation::plan_assembly() {
     share_row_[t] = static_cast<std::size_t>(
         std::lower_bound(pairs_.i.begin(), pairs_.i.end(), static_cast<Index>(share_sphere_[t])) - pairs_.i.begin());
   }
+  pairs_.thread_rows.clear();
+  if (shares > 1) pairs_.thread_rows = share_row_;
   if (shares == 1) {
     for (auto* v : {&foreign_start_, &foreign_row_, &handover_row_, &handover_slot_}) std::vector<std::uint32_t>().swap(*v);
     std::vector<double>().swap(handover_load_);

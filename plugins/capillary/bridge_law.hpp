@@ -3,6 +3,7 @@
 // advice — and the one contact loop each law instantiates with its own force formula.
 #pragma once
 #include <granframe/plugin.hpp>
+#include <granframe/simd.hpp>
 
 #include <algorithm>
 #include <string>
@@ -76,28 +77,29 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
     }
     // Each bridge writes only its own row (and shape_of / attraction are pure): parallel over the
     // table, with the same numbers for any thread count.
-    const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
-#pragma omp parallel for schedule(static) if (end - begin > 4096)
-    for (std::ptrdiff_t c = begin; c < end; ++c) {
-      const double v = volume[c];
-      if (!(v > 0.0) || !applies(ctx, b, c)) continue;
-      if (v != cached_volume[c]) {
-        const BridgeShape s = law.shape_of(v, radius[t.i[c]], radius[t.j[c]]);
-        force[c] = s.force_at_contact;
-        decay[c] = s.decay;
-        rupture[c] = s.rupture;
-        cached_volume[c] = v;
+    // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
+    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [&](std::size_t first, std::size_t last) {
+      for (std::size_t c = first; c < last; ++c) {
+        const double v = volume[c];
+        if (!(v > 0.0) || !applies(ctx, b, c)) continue;
+        if (v != cached_volume[c]) {
+          const BridgeShape s = law.shape_of(v, radius[t.i[c]], radius[t.j[c]]);
+          force[c] = s.force_at_contact;
+          decay[c] = s.decay;
+          rupture[c] = s.rupture;
+          cached_volume[c] = v;
+        }
+        attract(c, BridgeShape{force[c], decay[c], rupture[c]});
       }
-      attract(c, BridgeShape{force[c], decay[c], rupture[c]});
-    }
+    });
   } else {
-    const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
-#pragma omp parallel for schedule(static) if (end - begin > 4096)
-    for (std::ptrdiff_t c = begin; c < end; ++c) {
-      const double v = volume[c];
-      if (!(v > 0.0) || !applies(ctx, b, c)) continue;
-      attract(c, law.shape_of(v, radius[t.i[c]], radius[t.j[c]]));
-    }
+    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [&](std::size_t first, std::size_t last) {
+      for (std::size_t c = first; c < last; ++c) {
+        const double v = volume[c];
+        if (!(v > 0.0) || !applies(ctx, b, c)) continue;
+        attract(c, law.shape_of(v, radius[t.i[c]], radius[t.j[c]]));
+      }
+    });
   }
 }
 

@@ -1,6 +1,7 @@
 // elastic/linear: the paper's repulsion fe = -kn·δn in overlap (Richefeu et al. 2007, eq. 2).
 #include "laws.hpp"
 #include <granframe/lightest_pair.hpp>
+#include <granframe/simd.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -24,8 +25,12 @@ void ElasticLinear::compute(Context& ctx, ContactBatch& b) {
   const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
   if (material_filter.empty()) {
     // min(gap, 0) instead of a branch: the loop vectorises, and adds exactly 0 out of overlap.
-#pragma omp parallel for schedule(static) if (end - begin > 4096)
-    for (std::ptrdiff_t c = begin; c < end; ++c) fn[c] -= kn * std::min(gap[c], 0.0);
+    // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
+    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
+      const double* __restrict g = gap;
+      double* __restrict f = fn;
+      for (std::size_t c = first; c < last; ++c) f[c] -= kn * simd::min(g[c], 0.0);
+    });
     return;
   }
   for (std::ptrdiff_t c = begin; c < end; ++c) {

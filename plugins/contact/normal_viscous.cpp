@@ -2,6 +2,7 @@
 // (the paper prints +, which would inject energy; physics.md).
 #include "laws.hpp"
 #include <granframe/lightest_pair.hpp>
+#include <granframe/simd.hpp>
 
 #include <cmath>
 
@@ -50,14 +51,21 @@ void NormalViscous::compute(Context& ctx, ContactBatch& b) {
     // Branch-free: the kernel fills normal and relative velocity of every candidate, and a
     // select (not a branch the predictor loses for a third of a dense packing's candidates)
     // keeps the pairs out of contact at exactly their force.
-#pragma omp parallel for schedule(static) if (end - begin > 4096)
-    for (std::ptrdiff_t c = begin; c < end; ++c) {
-      const double* n = normal + 3 * c;
-      const double* v = rel_v + 3 * c;
-      const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-      const double fd = -coef * std::sqrt(reduced_mass[c]) * gap_rate;
-      fn[c] += gap[c] < 0.0 ? fd : 0.0;
-    }
+    // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
+    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
+      const double* __restrict g = gap;
+      const double* __restrict nrm = normal;
+      const double* __restrict rv = rel_v;
+      const double* __restrict mass = reduced_mass;
+      double* __restrict f = fn;
+      for (std::size_t c = first; c < last; ++c) {
+        const double* n = nrm + 3 * c;
+        const double* v = rv + 3 * c;
+        const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+        const double fd = -coef * std::sqrt(mass[c]) * gap_rate;
+        f[c] += g[c] < 0.0 ? fd : 0.0;
+      }
+    });
     return;
   }
 #pragma omp parallel for schedule(static) if (end - begin > 4096)

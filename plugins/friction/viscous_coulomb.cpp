@@ -139,8 +139,11 @@ class ViscousCoulomb final : public Interaction {
       // square root and three divisions run vectorised over the block, the results are stored.
       // `list`: the overlapping rows that count_contacts listed in this pass (one thread; the
       // others' mobilisation is already 0); without it, every row of the table.
+      // Over the table's rows each thread takes the kernel's share (ContactTable::thread_rows).
+      static const std::vector<std::size_t> list_positions;  // a list is split statically
       auto slide_rows = [&]<bool Limited>(std::size_t first, std::size_t last, const std::uint32_t* list) {
-        simd::for_blocks(simd::level(), first, last, 4096, [=](std::size_t b, std::size_t e) {
+        const auto& shares = list ? list_positions : t.thread_rows;
+        simd::for_shares(simd::level(), first, last, 4096, shares, [=](std::size_t b, std::size_t e) {
           constexpr std::size_t B = simd::kBlock;
           double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B];
           double in_contact[B];  // 1 or 0: a double select vectorises with the doubles

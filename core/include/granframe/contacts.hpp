@@ -62,6 +62,14 @@ class ContactTable {
 
   double normal_force(std::size_t c) const { return fn_contact[c] + fn_cohesion[c]; }
 
+  // --- threads -------------------------------------------------------------------------
+  // How the kernel splits the rows among its threads (thread k: [thread_rows[k],
+  // thread_rows[k+1])): the rows whose sphere i it moves, so that a row's columns stay on the
+  // core that computes its geometry and assembles its force. Empty with one thread. A law's
+  // loop over the table follows it through simd::for_shares; any split gives the same numbers,
+  // this one saves moving cache lines between cores (docs/performance.md, fifth round).
+  std::vector<std::size_t> thread_rows;
+
   // --- state columns -------------------------------------------------------------------
   int register_state(const std::string& name, double initial = 0.0);  // or return existing
   int find_state(const std::string& name) const;                      // -1 if absent

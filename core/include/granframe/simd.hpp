@@ -14,6 +14,10 @@
 #pragma once
 #include <algorithm>
 #include <cstddef>
+#include <vector>
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace granframe::simd {
 
@@ -82,6 +86,34 @@ void for_blocks(Level lv, std::size_t begin, std::size_t end, std::size_t parall
     const std::size_t b = begin + static_cast<std::size_t>(k) * kBlock;
     const std::size_t e = std::min(end, b + kBlock);
     run(lv, [&] { kernel(b, e); });
+  }
+}
+
+// kernel(begin, end) over [begin, end) cut at `shares` (thread k takes [shares[k], shares[k+1]),
+// in blocks of at most kBlock rows each compiled for `lv`), when `shares` covers exactly that
+// range with at least two parts: the kernel's split of a table among its threads
+// (ContactTable::thread_rows). Otherwise as for_blocks. The same contract as for_blocks: a
+// kernel writes only its own rows, so the split changes where the work runs, never the numbers.
+template <class Kernel>
+void for_shares(Level lv, std::size_t begin, std::size_t end, std::size_t parallel_above, const std::vector<std::size_t>& shares,
+                const Kernel& kernel) {
+  if (shares.size() < 3 || shares.front() != begin || shares.back() != end) {
+    for_blocks(lv, begin, end, parallel_above, kernel);
+    return;
+  }
+  const int parts = static_cast<int>(shares.size()) - 1;
+#pragma omp parallel num_threads(parts)
+  {
+#if defined(_OPENMP)
+    const int threads = omp_get_num_threads(), me = omp_get_thread_num();
+#else
+    const int threads = 1, me = 0;
+#endif
+    for (int k = me; k < parts; k += threads)
+      for (std::size_t b = shares[k]; b < shares[k + 1]; b += kBlock) {
+        const std::size_t e = std::min(shares[k + 1], b + kBlock);
+        run(lv, [&] { kernel(b, e); });
+      }
   }
 }
 
