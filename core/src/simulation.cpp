@@ -812,11 +812,24 @@ void Simulation::step() {
   timers_.add(t_output_, since(t0));
 }
 
+// Summed per fixed chunk of spheres, then the chunks in order: the same bits for any thread
+// count, and each thread reads the spheres it moves (one thread reading them all, every
+// guard check and series row, made them travel between the cores).
 double Simulation::kinetic_energy() const {
+  constexpr std::size_t kChunk = 1024;
+  const std::size_t n = particles_.owned(), chunks = (n + kChunk - 1) / kChunk;
+  kinetic_chunks_.assign(chunks, 0.0);
+  const auto& p = particles_;
+  double* partial = kinetic_chunks_.data();
+#pragma omp parallel for schedule(static) if (n > 4096)
+  for (std::size_t k = 0; k < chunks; ++k) {
+    double e = 0;
+    for (std::size_t i = k * kChunk; i < std::min(n, (k + 1) * kChunk); ++i)
+      e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() + 0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
+    partial[k] = e;
+  }
   double e = 0;
-  for (std::size_t i = 0; i < particles_.owned(); ++i)
-    e += 0.5 * particles_.mass[i] * particles_.velocity[i].squaredNorm() +
-         0.5 * particles_.inertia[i] * particles_.angular_velocity[i].squaredNorm();
+  for (std::size_t k = 0; k < chunks; ++k) e += partial[k];
   return e;
 }
 
@@ -840,12 +853,17 @@ void Simulation::check_guards() {
   // of comparisons, which vectorises), and one that tells whether any overlap can exceed its
   // guard (not while every overlap is within the guard of the smallest radius); the rows are
   // walked for the diagnosis only when one says so. The walks cost 2.5 % of a dry step.
+  // Both scans run on the threads that own the data (the same static split over spheres and
+  // rows as the integrator and the laws, roughly): one thread reading the other's spheres would
+  // make them travel between the cores and back every check.
+  const bool parallel = p.owned() > 4096;
   auto any_non_finite = [&] {
     int bad = 0;
     for (const auto* column : {&p.position, &p.velocity, &p.force, &p.angular_velocity}) {
       const double* v = reinterpret_cast<const double*>(column->data());
-      const std::size_t n = 3 * p.owned();
-      for (std::size_t k = 0; k < n; ++k) bad |= !(std::fabs(v[k]) <= std::numeric_limits<double>::max());
+      const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(3 * p.owned());
+#pragma omp parallel for schedule(static) reduction(| : bad) if (parallel)
+      for (std::ptrdiff_t k = 0; k < n; ++k) bad |= !(std::fabs(v[k]) <= std::numeric_limits<double>::max());
     }
     return bad != 0;
   };
@@ -855,7 +873,9 @@ void Simulation::check_guards() {
     const double limit = g.max_overlap_fraction * smallest_radius;
     const double* gap = t.gap.data();
     int over = 0;
-    for (std::size_t c = 0; c < t.size(); ++c) over |= !(-gap[c] <= limit);  // NaN gaps too
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(t.size());
+#pragma omp parallel for schedule(static) reduction(| : over) if (parallel && n > 4096)
+    for (std::ptrdiff_t c = 0; c < n; ++c) over |= !(-gap[c] <= limit);  // NaN gaps too
     return over != 0;
   };
   const bool scan_particles = any_non_finite();

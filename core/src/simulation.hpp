@@ -157,7 +157,8 @@ class Simulation {
   // (6 doubles) and handover_active_, each step before the shares sum.
   std::vector<std::uint32_t> handover_start_, handover_row_, handover_slot_;
   std::vector<double> handover_load_;
-  std::vector<double> ghost_copy_;  // 9 per slot: the named sphere's x, v, w for the geometry
+  std::vector<double> ghost_copy_;
+  mutable std::vector<double> kinetic_chunks_;  // kinetic_energy()'s partial sums  // 9 per slot: the named sphere's x, v, w for the geometry
   std::vector<std::uint8_t> handover_active_;
   std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
   std::size_t planned_rows_ = 0;     // pair-table size the plan and reduced masses were made for

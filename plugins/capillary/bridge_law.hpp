@@ -78,7 +78,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
     // Each bridge writes only its own row (and shape_of / attraction are pure): parallel over the
     // table, with the same numbers for any thread count.
     // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
-    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [&](std::size_t first, std::size_t last) {
+    simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [&](std::size_t first, std::size_t last) {
       for (std::size_t c = first; c < last; ++c) {
         const double v = volume[c];
         if (!(v > 0.0) || !applies(ctx, b, c)) continue;
@@ -93,7 +93,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       }
     });
   } else {
-    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [&](std::size_t first, std::size_t last) {
+    simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [&](std::size_t first, std::size_t last) {
       for (std::size_t c = first; c < last; ++c) {
         const double v = volume[c];
         if (!(v > 0.0) || !applies(ctx, b, c)) continue;

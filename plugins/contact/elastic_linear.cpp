@@ -26,7 +26,7 @@ void ElasticLinear::compute(Context& ctx, ContactBatch& b) {
   if (material_filter.empty()) {
     // min(gap, 0) instead of a branch: the loop vectorises, and adds exactly 0 out of overlap.
     // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
-    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
+    simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
       const double* __restrict g = gap;
       double* __restrict f = fn;
       for (std::size_t c = first; c < last; ++c) f[c] -= kn * simd::min(g[c], 0.0);

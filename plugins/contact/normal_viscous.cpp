@@ -52,7 +52,7 @@ void NormalViscous::compute(Context& ctx, ContactBatch& b) {
     // select (not a branch the predictor loses for a third of a dense packing's candidates)
     // keeps the pairs out of contact at exactly their force.
     // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
-    simd::for_shares(simd::level(), b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
+    simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
       const double* __restrict g = gap;
       const double* __restrict nrm = normal;
       const double* __restrict rv = rel_v;

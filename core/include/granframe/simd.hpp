@@ -117,4 +117,37 @@ void for_shares(Level lv, std::size_t begin, std::size_t end, std::size_t parall
   }
 }
 
+// kernel(first, last) called once per thread on its part of [begin, end) (any length): the
+// parts of `shares` when it covers exactly that range with at least two parts, else equal
+// contiguous parts when the range has more than `parallel_above` rows, else one call. For plain
+// loops over a range, compiled as the caller is (no vector level: measured, the damping and
+// elastic loops ran slower inside the level wrappers than auto-vectorised in place).
+template <class Kernel>
+void for_ranges(std::size_t begin, std::size_t end, std::size_t parallel_above, const std::vector<std::size_t>& shares,
+                const Kernel& kernel) {
+  if (end <= begin) return;
+  const bool follow = shares.size() >= 3 && shares.front() == begin && shares.back() == end;
+  if (!follow && end - begin <= parallel_above) {
+    kernel(begin, end);
+    return;
+  }
+#pragma omp parallel
+  {
+#if defined(_OPENMP)
+    const int threads = omp_get_num_threads(), me = omp_get_thread_num();
+#else
+    const int threads = 1, me = 0;
+#endif
+    if (follow) {
+      const int parts = static_cast<int>(shares.size()) - 1;
+      for (int k = me; k < parts; k += threads) kernel(shares[k], shares[k + 1]);
+    } else {
+      const std::size_t n = end - begin, q = n / threads, r = n % threads;
+      const std::size_t first = begin + me * q + std::min<std::size_t>(me, r);
+      const std::size_t last = first + q + (static_cast<std::size_t>(me) < r ? 1 : 0);
+      if (last > first) kernel(first, last);
+    }
+  }
+}
+
 }  // namespace granframe::simd
