@@ -413,12 +413,12 @@ void Simulation::compute_geometry(ContactTable& t) {
     // Per block: j's rows (read at random) gathered into local arrays, scalar; then the block's
     // arithmetic at once, vectorised by simd.hpp (the square root and division bound the per-row
     // loop). `ghost`: where a row names another share's sphere j (several threads), j's position,
-    // velocity and spin come from the packed copy its owner made (plan_assembly's slots), taken
-    // in row order through the cursor.
+    // velocity and spin come from the packed copy its owner made (its ghost record,
+    // plan_assembly), taken in row order through the cursor.
     struct GhostCursor {
-      const std::uint32_t *row, *slot;
+      const std::uint32_t *row, *ghost;  // per outgoing row of the share: row, ghost record
       std::uint32_t at, end;
-      const double* copy;  // 9 per slot: x, v, w
+      const double* copy;  // 9 per ghost record: x, v, w
     };
     auto block = [=](std::size_t b, std::size_t e, GhostCursor* ghost) {
       constexpr std::size_t B = simd::kBlock;
@@ -429,7 +429,7 @@ void Simulation::compute_geometry(ContactTable& t) {
         const std::size_t c = b + k, i = ti[c], j = tj[c];
         const double *xj = x + 3 * j, *vj = v + 3 * j, *wsj = w + 3 * j;
         if (ghost && ghost->at < ghost->end && ghost->row[ghost->at] == c) {
-          xj = ghost->copy + 9 * ghost->slot[ghost->at++];
+          xj = ghost->copy + 9 * ghost->ghost[ghost->at++];
           vj = xj + 3;
           wsj = xj + 6;
         }
@@ -470,28 +470,29 @@ void Simulation::compute_geometry(ContactTable& t) {
       simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) { block(b, e, nullptr); });
       return;
     }
-    // Several shares: each thread first copies, for the rows of other shares that name its
-    // spheres, their position, velocity and spin into the rows' slots; then computes its own
+    // Several shares: each thread first copies the position, velocity and spin of its spheres
+    // that other shares' rows name into one packed record each (a ghost); then computes its own
     // share's rows (those of the force assembly), reading other shares' spheres only from
     // those copies: a few contiguous lines move between the cores instead of each sphere's
     // lines, which the owner would then have to take back before moving the sphere.
-    ghost_copy_.resize(9 * foreign_row_.size());
+    ghost_copy_.resize(9 * ghost_sphere_.size());
     double* copy = ghost_copy_.data();
-    const std::uint32_t* foreign_start = foreign_start_.data();
+    const std::uint32_t* ghost_sphere = ghost_sphere_.data();
 #pragma omp parallel num_threads(shares)
     {
       const int nt = omp_get_num_threads();
       for (int k = omp_get_thread_num(); k < shares; k += nt)
-        for (std::size_t i = share_sphere_[k]; i < share_sphere_[k + 1]; ++i)
-          for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1]; ++f)
-            for (int a = 0; a < 3; ++a) {
-              copy[9 * f + a] = x[3 * i + a];
-              copy[9 * f + 3 + a] = v[3 * i + a];
-              copy[9 * f + 6 + a] = w[3 * i + a];
-            }
+        for (std::uint32_t g = ghost_start_[k]; g < ghost_start_[k + 1]; ++g) {
+          const std::size_t i = ghost_sphere[g];
+          for (int a = 0; a < 3; ++a) {
+            copy[9 * g + a] = x[3 * i + a];
+            copy[9 * g + 3 + a] = v[3 * i + a];
+            copy[9 * g + 6 + a] = w[3 * i + a];
+          }
+        }
 #pragma omp barrier
       for (int k = omp_get_thread_num(); k < shares; k += nt) {
-        GhostCursor cursor{handover_row_.data(), handover_slot_.data(), handover_start_[k], handover_start_[k + 1], copy};
+        GhostCursor cursor{handover_row_.data(), ghost_of_handover_.data(), handover_start_[k], handover_start_[k + 1], copy};
         for (std::size_t b = share_row_[k]; b < share_row_[k + 1]; b += simd::kBlock) {
           const std::size_t e = std::min(share_row_[k + 1], b + simd::kBlock);
           simd::run(level, [&] { block(b, e, &cursor); });
@@ -548,7 +549,9 @@ void Simulation::plan_assembly() {
   pairs_.thread_rows.clear();
   if (shares > 1) pairs_.thread_rows = share_row_;
   if (shares == 1) {
-    for (auto* v : {&foreign_start_, &foreign_row_, &handover_row_, &handover_slot_}) std::vector<std::uint32_t>().swap(*v);
+    for (auto* v : {&foreign_start_, &foreign_row_, &handover_row_, &handover_slot_, &ghost_sphere_, &ghost_start_,
+                    &ghost_of_handover_})
+      std::vector<std::uint32_t>().swap(*v);
     std::vector<double>().swap(handover_load_);
     std::vector<std::uint8_t>().swap(handover_active_);
     return;
@@ -583,6 +586,21 @@ void Simulation::plan_assembly() {
     }
   }
   handover_start_[shares] = n;
+  // Ghost records: one per sphere that other shares' rows name, grouped by owner share.
+  std::vector<std::uint32_t> ghost_of_sphere(np, 0);
+  ghost_sphere_.clear();
+  ghost_start_.assign(shares + 1, 0);
+  for (int t = 0; t < shares; ++t) {
+    ghost_start_[t] = static_cast<std::uint32_t>(ghost_sphere_.size());
+    for (std::size_t i = share_sphere_[t]; i < share_sphere_[t + 1]; ++i)
+      if (foreign_start_[i + 1] > foreign_start_[i]) {
+        ghost_of_sphere[i] = static_cast<std::uint32_t>(ghost_sphere_.size());
+        ghost_sphere_.push_back(static_cast<std::uint32_t>(i));
+      }
+  }
+  ghost_start_[shares] = static_cast<std::uint32_t>(ghost_sphere_.size());
+  ghost_of_handover_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) ghost_of_handover_[k] = ghost_of_sphere[pairs_.j[handover_row_[k]]];
   handover_load_.resize(6 * foreign_row_.size());
   handover_active_.resize(foreign_row_.size());
 }

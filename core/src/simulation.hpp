@@ -157,9 +157,13 @@ class Simulation {
   // (6 doubles) and handover_active_, each step before the shares sum.
   std::vector<std::uint32_t> handover_start_, handover_row_, handover_slot_;
   std::vector<double> handover_load_;
-  std::vector<double> ghost_copy_;
-  mutable std::vector<double> kinetic_chunks_;  // kinetic_energy()'s partial sums  // 9 per slot: the named sphere's x, v, w for the geometry
   std::vector<std::uint8_t> handover_active_;
+  // Ghosts: share k's spheres named by other shares' rows, ghost_sphere_[ghost_start_[k] ..
+  // ghost_start_[k+1]); ghost_of_handover_ gives each outgoing row its j's record in ghost_copy_
+  // (9 doubles: x, v, w, copied by the owner before the geometry).
+  std::vector<std::uint32_t> ghost_sphere_, ghost_start_, ghost_of_handover_;
+  std::vector<double> ghost_copy_;
+  mutable std::vector<double> kinetic_chunks_;  // kinetic_energy()'s partial sums
   std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
   std::size_t planned_rows_ = 0;     // pair-table size the plan and reduced masses were made for
 
