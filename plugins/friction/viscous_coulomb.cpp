@@ -265,7 +265,7 @@ class ViscousCoulomb final : public Interaction {
     // own array, and the per-sphere sums of those integers do not depend on the thread count.
     const std::size_t pair_count = ctx.pairs.size() + (acts_on_walls ? ctx.wall_contacts.size() : 0);
     const int threads = pair_count > 4096 ? omp_get_max_threads() : 1;
-    contacts_.assign(static_cast<std::size_t>(threads) * np, 0);
+    contacts_.resize(static_cast<std::size_t>(threads) * np);  // zeroed by the threads that fill them
     auto count = [&](ContactTable& t, bool walls, int* n_contacts) {
       if (walls && !acts_on_walls) return;
       ContactBatch b{t, 0, t.size(), walls};
@@ -316,6 +316,8 @@ class ViscousCoulomb final : public Interaction {
     const std::ptrdiff_t n_spheres = static_cast<std::ptrdiff_t>(np);
 #pragma omp parallel num_threads(threads)
     {
+      for (int k = omp_get_thread_num(); k < threads; k += omp_get_num_threads())
+        std::fill(contacts_.begin() + static_cast<std::ptrdiff_t>(k * np), contacts_.begin() + static_cast<std::ptrdiff_t>((k + 1) * np), 0);
       int* mine = contacts_.data() + static_cast<std::size_t>(omp_get_thread_num()) * np;
       count(ctx.pairs, false, mine);
       count(ctx.wall_contacts, true, mine);
