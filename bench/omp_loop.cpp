@@ -5,6 +5,7 @@
 //   throughput: the same arithmetic vectorised (AVX2, independent elements): bound by the
 //               execution units;
 //   memory:     a streaming triad over three 24 MB arrays: bound by the memory bandwidth;
+//   sync:       an empty parallel region and a barrier, 2 threads;
 //   update / update-shared: an integrator's kick and drift over 8000 spheres (three arrays of
 //               3 doubles), alone, then with a loop between updates in which each thread reads
 //               the spheres the *other* thread updates (as a pass split differently over the
@@ -95,6 +96,26 @@ int main() {
       if (threads == 2) std::printf("   speed-up %.2f", one / us);
       std::printf("\n");
     }
+  }
+  // What synchronising two threads costs: an empty parallel region (a fork and a join) and a
+  // barrier inside one region; each is a few cache lines moving between the cores.
+  {
+    omp_set_num_threads(2);
+    constexpr int repeats = 20000;
+    volatile int touched = 0;
+    auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < repeats; ++r) {
+#pragma omp parallel
+      touched = omp_get_thread_num();
+    }
+    const double region = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats * 1e6;
+    t0 = std::chrono::steady_clock::now();
+#pragma omp parallel
+    for (int r = 0; r < repeats; ++r) {
+#pragma omp barrier
+    }
+    const double barrier = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats * 1e6;
+    std::printf("sync       threads 2: %9.2f us per parallel region, %.2f us per barrier\n", region, barrier);
   }
   std::printf("(checksums %.6g %.6g %.6g)\n", b[n / 2], r[big / 2], sink + pos[7]);
 }

@@ -120,6 +120,21 @@ def main():
         shutil.copy(os.path.join(HERE, "peer", f), work)
     shutil.copy(os.path.join(HERE, "packing8000.txt"), work)
     sh("sh txt2data.sh packing8000.txt > packing8000.data", cwd=work)
+    # How dear a cache line moving between the two cores is right now (it changes with where the
+    # host runs the VM's cores): bench/omp_loop.cpp's 8000-sphere update, alone and after the other
+    # thread read its spheres, and its barrier; measured before and after the runs.
+    def line_cost():
+        exe_loop = os.path.join(work, "omp_loop")
+        if not os.path.exists(exe_loop):
+            if subprocess.run(["g++", "-O3", "-fopenmp", "-fno-math-errno", "-mavx2", os.path.join(HERE, "omp_loop.cpp"),
+                               "-o", exe_loop], capture_output=True).returncode != 0:
+                return None
+        out = subprocess.run([exe_loop], capture_output=True, text=True, env=dict(os.environ, OMP_WAIT_POLICY="active")).stdout
+        upd = re.search(r"upd-shared threads 2:\s+([\d.]+)", out)
+        alone = re.search(r"update\s+threads 2:\s+([\d.]+)", out)
+        bar = re.search(r"([\d.]+) us per barrier", out)
+        return (float(alone.group(1)), float(upd.group(1)), float(bar.group(1))) if upd and alone and bar else None
+    lines_before = line_cost()
     lo, hi = -1.4999053947708700e-02, 1.4999053947708700e-02
     dry = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
     wet = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps, "wet_periodic_8000.yaml")
@@ -134,8 +149,8 @@ def main():
                 rows.setdefault(key, []).append(t)
                 nbinfo[label] = nb or nbinfo.get(label)
                 rss.setdefault(key, []).append(r)
-                if threads == 1 and (label not in profile or t <= min(rows[key])):
-                    profile[label] = table
+                if (label, threads) not in profile or t <= min(rows[key]):
+                    profile[(label, threads)] = table
         for ranks in (1, 2):
             t, z = run_lammps(work, ranks, args.steps, 8000)
             rows.setdefault(f"LAMMPS pair granular, {ranks} MPI rank{'s' if ranks > 1 else ''}", []).append(t)
@@ -166,6 +181,7 @@ def main():
             scaling.append((n, steps, t, r, nb))
             os.remove(pk)
             print(f"bench: N = {n}: {t:.3g} s per particle-step, peak RSS {r} kB ({time.time() - t_start:.0f} s)", flush=True)
+    lines_after = line_cost()
     load = os.getloadavg()
     cpu = platform.processor() or platform.machine()
     try:
@@ -194,6 +210,12 @@ def main():
              "| run | s per particle-step (median) | min | max |", "|---|---|---|---|"]
     for k, (md, mn, mx) in m.items():
         lines.append(f"| {k} | {md:.3g} | {mn:.3g} | {mx:.3g} |")
+    if lines_before and lines_after:
+        lines += ["", "Cost of sharing between the two cores, before / after the runs (bench/omp_loop.cpp, 2 threads): an "
+                  f"8000-sphere integrator update {lines_before[0]:.1f} / {lines_after[0]:.1f} us alone, "
+                  f"{lines_before[1]:.1f} / {lines_after[1]:.1f} us after the other thread read its spheres; a barrier "
+                  f"{lines_before[2]:.2f} / {lines_after[2]:.2f} us. On this VM the second figure is about 12 us in some "
+                  "quarter hours and about 40 us in others (docs/performance.md, fifth round); the 2-thread runs follow it."]
     lines += ["", "Ratios: median over the repetitions of the ratio within a repetition (min - max).", "",
               "| ratio | median | min - max | target | |", "|---|---|---|---|---|",
               f"| granframe dry 1 thread / LAMMPS 1 rank | {r_l1[0]:.2f} | {r_l1[1]:.2f} - {r_l1[2]:.2f} | <= 0.5 | {ok(r_l1[0], 0.5)} |",
@@ -206,7 +228,7 @@ def main():
     limits = []
     if r_l1[0] > 0.5 or r_l2[0] > 0.5:
         limits.append("- **granframe vs LAMMPS**: granframe makes about seven passes per step over the contact table "
-                      "(reset, geometry, one per sub-law, friction's contact count, the force scatter or gather, events), "
+                      "(geometry with the force reset, one per sub-law, friction's contact count, the force scatter, events), "
                       "where LAMMPS's `pair granular` makes one fused pass over its neighbour list. Their square roots and "
                       "divisions now run vectorised (simd.hpp: AVX-512/AVX2 chosen at run time, the same bits at every "
                       "level); what is left is the loads: perf puts the geometry's time on the reads of particle j's rows, "
@@ -216,17 +238,18 @@ def main():
                       "law-stack contract that inlines sub-laws), not done.")
     if r_s[0] < 1.8 or r_sw[0] < 1.8:
         if load_start < 0.5 * (os.cpu_count() or 1):
-            limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
-                          "thread count: tests/unit/test_thread_determinism.cpp) and the machine was quiet, but here a "
-                          "cache line written by one core and read by the other costs dearly: bench/omp_loop.cpp's "
-                          "integrator-shaped update of 8000 spheres takes 7 us on one thread and 39 us on two when the "
-                          "other thread has read its spheres since the last update (`upd-shared`). In granframe the "
-                          "geometry's rows that cross the threads' split (6 % of them) read the other thread's spheres, and "
-                          "that alone makes the integrator's half-loop cost 28 us instead of 11-14 (measured by skipping the "
-                          "geometry: docs/performance.md). LAMMPS's MPI ranks exchange packed ghost copies instead; granframe's "
-                          "threads need the same (ghost copies of the boundary spheres, owned/ghost in the particle store), "
-                          "not done. With one thread the forces are assembled by a streaming scatter, with two by the "
-                          "deterministic gather, which costs more per contact.")
+            limits.append("- **2 threads**: every loop is parallel and follows one split of the spheres and of the pair "
+                          "rows (each thread owns a share of the spheres and the rows whose sphere i it owns); the other "
+                          "shares' spheres reach a thread only as packed ghost copies, and the forces of the rows that "
+                          "name them as packed hand-overs, so the results stay bit-identical for any thread count "
+                          "(tests/unit/test_thread_determinism.cpp). What is left on this VM: a cache line that moves "
+                          "between the two cores is dear (bench/omp_loop.cpp: a barrier costs about 1.1 us, an empty "
+                          "parallel region 2.2 us), a step has about 12 parallel "
+                          "regions, and the two cores' cost of shared lines changes from minute to minute (2-thread "
+                          "speed-ups of 1.6-1.7 and of 1.1-1.3 for the same binary within the same quarter hour, "
+                          "docs/performance.md): the profile below, 2 threads, shows where. MPI ranks (LAMMPS) share no "
+                          "lines; granframe's threads still share the ghost and hand-over buffers and the per-sphere "
+                          "arrays of laws (friction's contact count).")
         else:
             limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
                           "thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
@@ -258,9 +281,10 @@ def main():
                       f"({2 * int(nb[3]) / 8000:.2f} contacts per particle). Peak RSS (8000 spheres, whole process, 1 thread): "
                       f"{statistics.median(rss[f'granframe {label}, 1 thread'])} kB."]
     for label in ("dry", "wet"):
-        if label in profile:
-            lines += ["", f"Profile, granframe {label}, 1 thread (the run's timer table, fastest repetition):", "", "```",
-                      profile[label], "```"]
+        for threads in (1, 2):
+            if (label, threads) in profile:
+                lines += ["", f"Profile, granframe {label}, {threads} thread{'s' if threads > 1 else ''} (the run's timer table, "
+                          "fastest repetition):", "", "```", profile[(label, threads)], "```"]
     if scaling:
         lines += ["", "## N-scaling (dry, 1 thread)", "",
                   "Periodic k x k x k tilings of the packing (same density, same contacts per particle); steps = "
