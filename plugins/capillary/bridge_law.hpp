@@ -6,6 +6,7 @@
 #include <granframe/simd.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -77,6 +78,41 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
     }
     // Each bridge writes only its own row (and shape_of / attraction are pure): parallel over the
     // table, with the same numbers for any thread count.
+    if (material_filter.empty()) {
+      // The same loop on raw arrays: through the table's vectors every store to a force or
+      // state column made the compiler reload the other columns' addresses.
+      const double *volumes = volume.data(), *gaps = t.gap.data(), *radii = radius.data();
+      double *cached = cached_volume.data(), *forces = force.data(), *decays = decay.data(), *ruptures = rupture.data();
+      double* cohesion = t.fn_cohesion.data();
+      std::uint8_t* active = t.active.data();
+      const Index *ti = t.i.data(), *tj = t.j.data();
+      simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=, &law](std::size_t first, std::size_t last) {
+        const double* __restrict vol = volumes;
+        const double* __restrict gap = gaps;
+        double* __restrict cv = cached;
+        double* __restrict f0 = forces;
+        double* __restrict dk = decays;
+        double* __restrict rupt = ruptures;
+        double* __restrict fc = cohesion;
+        std::uint8_t* __restrict act = active;
+        for (std::size_t c = first; c < last; ++c) {
+          const double v = vol[c];
+          if (!(v > 0.0)) continue;
+          if (v != cv[c]) {
+            const BridgeShape s = law.shape_of(v, radii[ti[c]], radii[tj[c]]);
+            f0[c] = s.force_at_contact;
+            dk[c] = s.decay;
+            rupt[c] = s.rupture;
+            cv[c] = v;
+          }
+          const double g = gap[c];
+          if (g > rupt[c]) continue;  // ruptured: left inactive, the liquid takes the volume back
+          fc[c] -= g <= 0.0 ? f0[c] : law.attraction(BridgeShape{f0[c], dk[c], rupt[c]}, g);
+          act[c] = 1;
+        }
+      });
+      return;
+    }
     // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
     simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [&](std::size_t first, std::size_t last) {
       for (std::size_t c = first; c < last; ++c) {
