@@ -41,6 +41,7 @@ void ContactTable::resize(std::size_t n) {
 void ContactTable::rebuild(std::span<const PairCandidate> candidates,
                            const ParticleStore& particles) {
   thread_rows.clear();  // the rows change: the kernel splits them again (Simulation::plan_assembly)
+  ++generation_;
   struct Entry {
     GlobalId ki, kj;
     PairCandidate pc;
@@ -114,6 +115,8 @@ void ContactTable::rebuild(std::span<const PairCandidate> candidates,
 }
 
 void ContactTable::remap_local(const ParticleStore& particles) {
+  thread_rows.clear();
+  ++generation_;
   for (std::size_t k = 0; k < size(); ++k) {
     i[k] = particles.local(key_i[k]);
     if (!walls_) j[k] = particles.local(key_j[k]);

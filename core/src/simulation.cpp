@@ -466,7 +466,7 @@ void Simulation::compute_geometry(ContactTable& t) {
       std::fill(o.ft + 3 * b, o.ft + 3 * e, 0.0);
     };
     const int shares = static_cast<int>(share_sphere_.size()) - 1;
-    if (shares <= 1 || planned_rows_ != n) {
+    if (shares <= 1 || planned_generation_ != t.generation()) {
       simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) { block(b, e, nullptr); });
       return;
     }
@@ -525,7 +525,7 @@ void Simulation::compute_geometry(ContactTable& t) {
 // gather this replaces read every contact's columns at random (docs/performance.md, fifth round).
 void Simulation::plan_assembly() {
   const std::size_t np = particles_.size(), nc = pairs_.size();
-  planned_rows_ = nc;
+  planned_generation_ = pairs_.generation();
   // Constant between rebuilds: filled once here for every entry rather than at every step.
   {
     std::vector<double> inv_mass(np);
@@ -533,7 +533,9 @@ void Simulation::plan_assembly() {
     for (std::size_t c = 0; c < nc; ++c)
       pairs_.reduced_mass[c] = 1.0 / (inv_mass[pairs_.i[c]] + inv_mass[pairs_.j[c]]);
   }
-  const int shares = np > 2048 ? std::max(1, omp_get_max_threads()) : 1;
+  // Shares need the table sorted by i (ContactTable::rebuild sorts it; a remapped one may not be).
+  const bool by_i = std::is_sorted(pairs_.i.begin(), pairs_.i.end());
+  const int shares = np > 2048 && by_i ? std::max(1, omp_get_max_threads()) : 1;
   // The shares are those of simd::for_blocks over the spheres (static schedule of blocks, as the
   // integrator runs), so the thread that sums a sphere's force is the one that then moves it.
   const std::size_t blocks = (np + simd::kBlock - 1) / simd::kBlock;
@@ -756,7 +758,7 @@ void Simulation::interaction_phase() {
   for (auto& w : domain_.walls) w.force.setZero();
   t0 = Clock::now();
   // A component may rebuild the table between neighbour builds (the liquid adds its bonds).
-  if (planned_rows_ != pairs_.size()) plan_assembly();
+  if (planned_generation_ != pairs_.generation()) plan_assembly();
   compute_geometry(pairs_);
   compute_geometry(wall_contacts_);
   timers_.add(t_geometry_, since(t0));

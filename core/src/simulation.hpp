@@ -165,7 +165,7 @@ class Simulation {
   std::vector<double> ghost_copy_;
   mutable std::vector<double> kinetic_chunks_;  // kinetic_energy()'s partial sums
   std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
-  std::size_t planned_rows_ = 0;     // pair-table size the plan and reduced masses were made for
+  std::uint64_t planned_generation_ = ~std::uint64_t{0};  // pair-table generation the plan was made for
 
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;

@@ -97,6 +97,26 @@ TEST_CASE("remap_local follows a permutation of the particle store", "[contacts]
   CHECK(t.shift[0][0] == 1);
 }
 
+// The kernel re-plans its thread shares when the generation changes, even if the size did not.
+TEST_CASE("rebuild and remap_local change the table's generation and clear its thread split", "[contacts]") {
+  ParticleStore p = line_of(4);
+  ContactTable t;
+  const auto g0 = t.generation();
+  std::vector<PairCandidate> c{{0, 1, {0, 0, 0}}};
+  t.rebuild(c, p);
+  const auto g1 = t.generation();
+  CHECK(g1 != g0);
+  t.thread_rows = {0, 1};
+  t.rebuild(c, p);  // the same pairs, the same size: still a new generation
+  CHECK(t.generation() != g1);
+  CHECK(t.thread_rows.empty());
+  const auto g2 = t.generation();
+  t.thread_rows = {0, 1};
+  t.remap_local(p);
+  CHECK(t.generation() != g2);
+  CHECK(t.thread_rows.empty());
+}
+
 TEST_CASE("swapping a pair's order flips its periodic image shift", "[contacts]") {
   ParticleStore p = line_of(2);
   ContactTable t;

@@ -4,6 +4,7 @@
 #include <granframe/types.hpp>
 
 #include <array>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -33,6 +34,9 @@ class ContactTable {
   explicit ContactTable(bool with_walls = false) : walls_(with_walls) {}
   bool walls() const { return walls_; }
   std::size_t size() const { return i.size(); }
+  // Counts the changes of the row set (rebuild, remap_local): whoever keeps per-row plans
+  // (the kernel's thread shares) compares it rather than the size.
+  std::uint64_t generation() const { return generation_; }
 
   // --- identity (set by rebuild) -------------------------------------------------------
   std::vector<GlobalId> key_i, key_j;  // global id of i; of j (or the wall index)
@@ -100,6 +104,7 @@ class ContactTable {
  private:
   void resize(std::size_t n);
   bool walls_;
+  std::uint64_t generation_ = 0;
   std::vector<StateColumn> state_;
 };
 
