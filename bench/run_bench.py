@@ -139,9 +139,11 @@ def main():
     dry = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
     wet = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps, "wet_periodic_8000.yaml")
     rows, nbinfo, rss, profile = {}, {}, {}, {}
+    rep_line_cost = []
     for rep in range(args.reps):
         # One repetition = every configuration once, back to back: the ratios compare runs made
         # within the same minute on a machine whose load changes.
+        rep_line_cost.append(line_cost())
         for label, scene in (("dry", dry), ("wet", wet)):
             for threads in (1, 2):
                 t, r, nb, table = run_granframe(exe, scene, threads, work)
@@ -216,6 +218,10 @@ def main():
                   f"{lines_before[1]:.1f} / {lines_after[1]:.1f} us after the other thread read its spheres; a barrier "
                   f"{lines_before[2]:.2f} / {lines_after[2]:.2f} us. On this VM the second figure is about 12 us in some "
                   "quarter hours and about 40 us in others (docs/performance.md, fifth round); the 2-thread runs follow it."]
+        if all(rep_line_cost):
+            lines += ["", "Per repetition, that figure at its start and the dry 2-thread speed-up: "
+                      + "; ".join(f"{c[1]:.0f} us, {a / b:.2f}" for c, a, b in
+                                  zip(rep_line_cost, rows["granframe dry, 1 thread"], rows["granframe dry, 2 threads"])) + "."]
     lines += ["", "Ratios: median over the repetitions of the ratio within a repetition (min - max).", "",
               "| ratio | median | min - max | target | |", "|---|---|---|---|---|",
               f"| granframe dry 1 thread / LAMMPS 1 rank | {r_l1[0]:.2f} | {r_l1[1]:.2f} - {r_l1[2]:.2f} | <= 0.5 | {ok(r_l1[0], 0.5)} |",
