@@ -379,9 +379,9 @@ void Simulation::compute_geometry(ContactTable& t) {
     const double Lx = L[0], Ly = L[1], Lz = L[2];
     // Only pairs across a periodic face have an image shift; they come in runs (spatial order),
     // so this branch is well predicted, and it saves three int-to-double conversions.
-    auto separation = [=](std::size_t c, double& dx, double& dy, double& dz) {
+    // xj: sphere j's position, from the store or from its ghost record.
+    auto separation = [=](std::size_t c, const double* xj, double& dx, double& dy, double& dz) {
       const double* xi = x + 3 * ti[c];
-      const double* xj = x + 3 * tj[c];
       dx = xj[0] - xi[0];
       dy = xj[1] - xi[1];
       dz = xj[2] - xi[2];
@@ -399,7 +399,7 @@ void Simulation::compute_geometry(ContactTable& t) {
       for (std::size_t c = 0; c < n; ++c) {
         const std::size_t i = ti[c], j = tj[c];
         double dx, dy, dz;
-        separation(c, dx, dy, dz);
+        separation(c, x + 3 * j, dx, dy, dz);
         store_row_geometry(c,
                            row_geometry(dx, dy, dz, radius[i], radius[j], v[3 * j] - v[3 * i], v[3 * j + 1] - v[3 * i + 1],
                                         v[3 * j + 2] - v[3 * i + 2], w[3 * i], w[3 * i + 1], w[3 * i + 2], w[3 * j],
@@ -433,16 +433,7 @@ void Simulation::compute_geometry(ContactTable& t) {
           vj = xj + 3;
           wsj = xj + 6;
         }
-        const double* xi = x + 3 * i;
-        d[0][k] = xj[0] - xi[0];
-        d[1][k] = xj[1] - xi[1];
-        d[2][k] = xj[2] - xi[2];
-        const std::array<std::int8_t, 3> s = shift[c];
-        if (s[0] | s[1] | s[2]) {  // as in separation()
-          d[0][k] += s[0] * Lx;
-          d[1][k] += s[1] * Ly;
-          d[2][k] += s[2] * Lz;
-        }
+        separation(c, xj, d[0][k], d[1][k], d[2][k]);
         for (int a = 0; a < 3; ++a) {
           dv[a][k] = vj[a] - v[3 * i + a];
           wi[a][k] = w[3 * i + a];
@@ -558,36 +549,34 @@ void Simulation::plan_assembly() {
     std::vector<std::uint8_t>().swap(handover_active_);
     return;
   }
-  foreign_start_.assign(np + 1, 0);
+  // The rows that name another share's sphere, visited share by share in table order: that
+  // order is each share's outgoing (hand-over) list, and per named sphere its foreign list.
   auto for_each_foreign = [&](auto&& f) {
     for (int t = 0; t < shares; ++t)
       for (std::size_t c = share_row_[t]; c < share_row_[t + 1]; ++c) {
         const std::size_t j = pairs_.j[c];
-        if (j < share_sphere_[t] || j >= share_sphere_[t + 1]) f(j, c);
+        if (j < share_sphere_[t] || j >= share_sphere_[t + 1]) f(t, j, c);
       }
   };
-  for_each_foreign([&](std::size_t j, std::size_t) { ++foreign_start_[j + 1]; });
-  for (std::size_t k = 0; k < np; ++k) foreign_start_[k + 1] += foreign_start_[k];
-  foreign_row_.resize(foreign_start_[np]);
-  std::vector<std::uint32_t> fill(foreign_start_.begin(), foreign_start_.end() - 1);
-  for_each_foreign([&](std::size_t j, std::size_t c) { foreign_row_[fill[j]++] = static_cast<std::uint32_t>(c); });
-  // Each share's outgoing rows in table order, with the slot of the receiver's list they fill.
+  foreign_start_.assign(np + 1, 0);
   handover_start_.assign(shares + 1, 0);
-  handover_row_.resize(foreign_row_.size());
-  handover_slot_.resize(foreign_row_.size());
-  std::vector<std::uint32_t> slot_of_row(nc, 0);
-  for (std::uint32_t f = 0; f < foreign_row_.size(); ++f) slot_of_row[foreign_row_[f]] = f;
-  std::size_t n = 0;
-  for (int t = 0; t < shares; ++t) {
-    handover_start_[t] = n;
-    for (std::size_t c = share_row_[t]; c < share_row_[t + 1]; ++c) {
-      const std::size_t j = pairs_.j[c];
-      if (j >= share_sphere_[t] && j < share_sphere_[t + 1]) continue;
-      handover_row_[n] = static_cast<std::uint32_t>(c);
-      handover_slot_[n++] = slot_of_row[c];
-    }
-  }
-  handover_start_[shares] = n;
+  for_each_foreign([&](int t, std::size_t j, std::size_t) {
+    ++foreign_start_[j + 1];
+    ++handover_start_[t + 1];
+  });
+  for (std::size_t k = 0; k < np; ++k) foreign_start_[k + 1] += foreign_start_[k];
+  for (int t = 0; t < shares; ++t) handover_start_[t + 1] += handover_start_[t];
+  const std::size_t n = foreign_start_[np];
+  foreign_row_.resize(n);
+  handover_row_.resize(n);
+  handover_slot_.resize(n);
+  std::vector<std::uint32_t> fill(foreign_start_.begin(), foreign_start_.end() - 1);
+  std::size_t next = 0;
+  for_each_foreign([&](int, std::size_t j, std::size_t c) {
+    handover_row_[next] = static_cast<std::uint32_t>(c);
+    handover_slot_[next++] = fill[j];
+    foreign_row_[fill[j]++] = static_cast<std::uint32_t>(c);
+  });
   // Ghost records: one per sphere that other shares' rows name, grouped by owner share.
   std::vector<std::uint32_t> ghost_of_sphere(np, 0);
   ghost_sphere_.clear();

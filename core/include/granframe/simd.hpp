@@ -89,32 +89,9 @@ void for_blocks(Level lv, std::size_t begin, std::size_t end, std::size_t parall
   }
 }
 
-// kernel(begin, end) over [begin, end) cut at `shares` (thread k takes [shares[k], shares[k+1]),
-// in blocks of at most kBlock rows each compiled for `lv`), when `shares` covers exactly that
-// range with at least two parts: the kernel's split of a table among its threads
-// (ContactTable::thread_rows). Otherwise as for_blocks. The same contract as for_blocks: a
-// kernel writes only its own rows, so the split changes where the work runs, never the numbers.
-template <class Kernel>
-void for_shares(Level lv, std::size_t begin, std::size_t end, std::size_t parallel_above, const std::vector<std::size_t>& shares,
-                const Kernel& kernel) {
-  if (shares.size() < 3 || shares.front() != begin || shares.back() != end) {
-    for_blocks(lv, begin, end, parallel_above, kernel);
-    return;
-  }
-  const int parts = static_cast<int>(shares.size()) - 1;
-#pragma omp parallel num_threads(parts)
-  {
-#if defined(_OPENMP)
-    const int threads = omp_get_num_threads(), me = omp_get_thread_num();
-#else
-    const int threads = 1, me = 0;
-#endif
-    for (int k = me; k < parts; k += threads)
-      for (std::size_t b = shares[k]; b < shares[k + 1]; b += kBlock) {
-        const std::size_t e = std::min(shares[k + 1], b + kBlock);
-        run(lv, [&] { kernel(b, e); });
-      }
-  }
+// Whether `shares` splits exactly [begin, end) into at least two parts (for_ranges, for_shares).
+inline bool covers(const std::vector<std::size_t>& shares, std::size_t begin, std::size_t end) {
+  return shares.size() >= 3 && shares.front() == begin && shares.back() == end;
 }
 
 // kernel(first, last) called once per thread on its part of [begin, end) (any length): the
@@ -126,12 +103,12 @@ template <class Kernel>
 void for_ranges(std::size_t begin, std::size_t end, std::size_t parallel_above, const std::vector<std::size_t>& shares,
                 const Kernel& kernel) {
   if (end <= begin) return;
-  const bool follow = shares.size() >= 3 && shares.front() == begin && shares.back() == end;
+  const bool follow = covers(shares, begin, end);
   if (!follow && end - begin <= parallel_above) {
     kernel(begin, end);
     return;
   }
-#pragma omp parallel
+#pragma omp parallel num_threads(follow ? static_cast<int>(shares.size()) - 1 : omp_get_max_threads())
   {
 #if defined(_OPENMP)
     const int threads = omp_get_num_threads(), me = omp_get_thread_num();
@@ -148,6 +125,26 @@ void for_ranges(std::size_t begin, std::size_t end, std::size_t parallel_above, 
       if (last > first) kernel(first, last);
     }
   }
+}
+
+// kernel(begin, end) over [begin, end) cut at `shares` (thread k takes [shares[k], shares[k+1]),
+// in blocks of at most kBlock rows each compiled for `lv`), when `shares` covers exactly that
+// range with at least two parts: the kernel's split of a table among its threads
+// (ContactTable::thread_rows). Otherwise as for_blocks. The same contract as for_blocks: a
+// kernel writes only its own rows, so the split changes where the work runs, never the numbers.
+template <class Kernel>
+void for_shares(Level lv, std::size_t begin, std::size_t end, std::size_t parallel_above, const std::vector<std::size_t>& shares,
+                const Kernel& kernel) {
+  if (!covers(shares, begin, end)) {
+    for_blocks(lv, begin, end, parallel_above, kernel);
+    return;
+  }
+  for_ranges(begin, end, parallel_above, shares, [&](std::size_t first, std::size_t last) {
+    for (std::size_t b = first; b < last; b += kBlock) {
+      const std::size_t e = std::min(last, b + kBlock);
+      run(lv, [&] { kernel(b, e); });
+    }
+  });
 }
 
 }  // namespace granframe::simd
