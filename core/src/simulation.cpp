@@ -1276,6 +1276,9 @@ int Simulation::run() {
   log_->info("neighbour search: {} builds, {} candidate pairs ({:.2f} per particle), {} interacting pairs, {} wall contacts",
              ns.builds, pairs_.size(), 2.0 * pairs_.size() / std::max<std::size_t>(1, particles_.owned()),
              pairs_.active_count(), wall_contacts_.active_count());
+  if (share_sphere_.size() > 2)  // what the threads exchange each step (docs/performance.md, fifth round)
+    log_->info("thread shares: {}, {} pair rows naming another share's sphere (force hand-overs), {} ghost spheres",
+               share_sphere_.size() - 1, foreign_row_.size(), ghost_sphere_.size());
   log_->info("{}", timers_.report(ctx_->step, particles_.owned()));
   return status;
 }
