@@ -6,6 +6,7 @@
 #include <granframe/simd.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -86,6 +87,12 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       double* cohesion = t.fn_cohesion.data();
       std::uint8_t* active = t.active.data();
       const Index *ti = t.i.data(), *tj = t.j.data();
+      // Per block of rows, in loops without a data-dependent branch (whether a bridge is open,
+      // closed or ruptured is a coin toss the predictor loses; the branchy loop was 235 us of the
+      // wet 8000-sphere step, docs/performance.md): the rows whose bridge spans an open gap are
+      // listed and their attractions (an exponential each) computed in a loop of independent
+      // calls that the core overlaps; then every row subtracts its part, 0.0 for rows without a
+      // bonded bridge (which changes no bit), so the numbers are those of a plain loop.
       simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=, &law](std::size_t first, std::size_t last) {
         const double* __restrict vol = volumes;
         const double* __restrict gap = gaps;
@@ -95,20 +102,43 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
         double* __restrict rupt = ruptures;
         double* __restrict fc = cohesion;
         std::uint8_t* __restrict act = active;
-        for (std::size_t c = first; c < last; ++c) {
-          const double v = vol[c];
-          if (!(v > 0.0)) continue;
-          if (v != cv[c]) {
-            const BridgeShape s = law.shape_of(v, radii[ti[c]], radii[tj[c]]);
-            f0[c] = s.force_at_contact;
-            dk[c] = s.decay;
-            rupt[c] = s.rupture;
-            cv[c] = v;
+        constexpr std::size_t B = 256;
+        std::uint32_t open[B];  // rows of the block (from its first) whose bridge spans an open gap
+        double take[B];         // what each row of the block subtracts from fn_cohesion (0: nothing)
+        for (std::size_t block = first; block < last; block += B) {
+          const std::size_t m = std::min(last, block + B) - block;
+          std::uint64_t stale = 0;  // a new or changed bridge in the block (rare); 64 bits: vectorises
+          for (std::size_t k = 0; k < m; ++k)
+            stale |= static_cast<std::uint64_t>((vol[block + k] > 0.0) & (vol[block + k] != cv[block + k]));
+          if (stale) {
+            for (std::size_t c = block; c < block + m; ++c) {
+              const double v = vol[c];
+              if (!(v > 0.0) || v == cv[c]) continue;
+              const BridgeShape s = law.shape_of(v, radii[ti[c]], radii[tj[c]]);
+              f0[c] = s.force_at_contact;
+              dk[c] = s.decay;
+              rupt[c] = s.rupture;
+              cv[c] = v;
+            }
           }
-          const double g = gap[c];
-          if (g > rupt[c]) continue;  // ruptured: left inactive, the liquid takes the volume back
-          fc[c] -= g <= 0.0 ? f0[c] : law.attraction(BridgeShape{f0[c], dk[c], rupt[c]}, g);
-          act[c] = 1;
+          std::size_t n_open = 0;
+          for (std::size_t k = 0; k < m; ++k) {
+            const std::size_t c = block + k;
+            const double g = gap[c], at_contact = f0[c];  // loaded unconditionally: a select, not a branch
+            // bonded: a bridge not ruptured (g > rupture: the liquid takes the volume back)
+            const bool bonded = (vol[c] > 0.0) & !(g > rupt[c]);
+            // at_contact or +0.0 by a bit mask: GCC turns a select of doubles here into a branch
+            const std::uint64_t keep = 0 - static_cast<std::uint64_t>(bonded & (g <= 0.0));
+            take[k] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(at_contact) & keep);
+            act[c] |= static_cast<std::uint8_t>(bonded);
+            open[n_open] = static_cast<std::uint32_t>(k);
+            n_open += bonded & !(g <= 0.0);
+          }
+          for (std::size_t q = 0; q < n_open; ++q) {
+            const std::size_t k = open[q], c = block + k;
+            take[k] = law.attraction(BridgeShape{f0[c], dk[c], rupt[c]}, gap[c]);
+          }
+          for (std::size_t k = 0; k < m; ++k) fc[block + k] -= take[k];
         }
       });
       return;
