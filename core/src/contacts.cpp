@@ -42,53 +42,86 @@ void ContactTable::rebuild(std::span<const PairCandidate> candidates,
                            const ParticleStore& particles) {
   thread_rows.clear();  // the rows change: the kernel splits them again (Simulation::plan_assembly)
   ++generation_;
+  // A pair is matched by its key (ki < kj). Keys and local indices are in one-to-one
+  // correspondence now, so both the candidates (oriented by key) and the old rows (their keys
+  // looked up now: the store may have been reordered since) are matched on local (i, j). One
+  // counting sort by i over both, then each sphere's few rows by j: linear in the rows, where
+  // three comparison sorts by key took 8-12 ms at 40 000 rows (docs/performance.md).
+  const std::size_t n_old = size(), n_candidates = candidates.size();
+  struct Item {
+    Index i, j;
+    std::int64_t source;  // >= 0: candidate; < 0: old row -1 - source
+  };
+  std::vector<Item> items;
+  items.reserve(n_candidates + n_old);
+  Index top = -1;
+  for (std::size_t c = 0; c < n_candidates; ++c) {
+    Index a = candidates[c].i, b = candidates[c].j;
+    if (!walls_ && particles.id[a] > particles.id[b]) std::swap(a, b);  // exactly one key per pair
+    items.push_back({a, b, static_cast<std::int64_t>(c)});
+    top = std::max(top, a);
+  }
+  // An old row's local index is checked against its key (an array read) and looked up only
+  // if the store moved that sphere (a hash lookup per row cost more than the rest).
+  const std::size_t n_particles = particles.size();
+  auto local = [&](Index held, GlobalId key) {
+    return held >= 0 && static_cast<std::size_t>(held) < n_particles && particles.id[held] == key ? held
+                                                                                                  : particles.local(key);
+  };
+  for (std::size_t o = 0; o < n_old; ++o) {
+    const Index li = local(i[o], key_i[o]);
+    const Index lj = walls_ ? Index(key_j[o]) : local(j[o], key_j[o]);
+    if (li < 0 || lj < 0) continue;  // a sphere that is gone: its rows go
+    items.push_back({li, lj, -1 - static_cast<std::int64_t>(o)});
+    top = std::max(top, li);
+  }
+  std::vector<std::size_t> start(static_cast<std::size_t>(top + 2), 0);
+  for (const Item& it : items) ++start[static_cast<std::size_t>(it.i) + 1];
+  for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  std::vector<Item> by_i(items.size());
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (const Item& it : items) by_i[fill[static_cast<std::size_t>(it.i)]++] = it;
+  }
+  items = {};
+  // Within a sphere's rows: by j, an old row before the candidates of the same pair.
+  auto before = [](const Item& a, const Item& b) { return a.j != b.j ? a.j < b.j : a.source < b.source; };
   struct Entry {
-    GlobalId ki, kj;
     PairCandidate pc;
     std::ptrdiff_t old = -1;  // index in the previous table, if the pair was there
   };
   std::vector<Entry> next;
-  next.reserve(candidates.size() + 16);
-  for (const auto& pc : candidates) {
-    PairCandidate p = pc;
-    GlobalId ki = particles.id[p.i];
-    GlobalId kj = walls_ ? GlobalId(p.j) : particles.id[p.j];
-    if (!walls_ && ki > kj) {  // keys are ordered so that a pair has exactly one key
-      std::swap(p.i, p.j);
-      std::swap(ki, kj);
-      for (auto& s : p.shift) s = static_cast<std::int8_t>(-s);
-    }
-    next.push_back({ki, kj, p, -1});
-  }
-  auto by_key = [](const Entry& a, const Entry& b) {
-    return a.ki != b.ki ? a.ki < b.ki : a.kj < b.kj;
-  };
-  std::sort(next.begin(), next.end(), by_key);
-
-  // Match against the old table by key (sorted merge).
-  std::vector<std::size_t> old_order(size());
-  std::iota(old_order.begin(), old_order.end(), 0);
-  std::sort(old_order.begin(), old_order.end(), [&](std::size_t a, std::size_t b) {
-    return key_i[a] != key_i[b] ? key_i[a] < key_i[b] : key_j[a] < key_j[b];
-  });
-  std::vector<Entry> kept_active;
-  std::size_t p = 0;
-  for (std::size_t o : old_order) {
-    while (p < next.size() && (next[p].ki < key_i[o] || (next[p].ki == key_i[o] && next[p].kj < key_j[o]))) ++p;
-    if (p < next.size() && next[p].ki == key_i[o] && next[p].kj == key_j[o]) {
-      next[p].old = static_cast<std::ptrdiff_t>(o);
-    } else if (active[o] || was_active[o]) {
-      // Still interacting but no longer proposed (a law's range was underestimated): keep it.
-      const Index li = particles.local(key_i[o]);
-      const Index lj = walls_ ? Index(key_j[o]) : particles.local(key_j[o]);
-      if (li >= 0 && lj >= 0) kept_active.push_back({key_i[o], key_j[o], {li, lj, shift[o]}, static_cast<std::ptrdiff_t>(o)});
+  next.reserve(n_candidates + 16);
+  for (std::size_t s = 0; s + 1 < start.size(); ++s) {
+    const auto first = by_i.begin() + static_cast<std::ptrdiff_t>(start[s]);
+    const auto last = by_i.begin() + static_cast<std::ptrdiff_t>(start[s + 1]);
+    std::sort(first, last, before);
+    for (auto g = first; g != last;) {
+      auto h = g;
+      while (h != last && h->j == g->j) ++h;
+      // [g, h): one pair; its old rows first (source < 0), then its candidates.
+      auto cand = g;
+      while (cand != h && cand->source < 0) ++cand;
+      if (cand != h) {
+        const std::ptrdiff_t old = cand != g ? static_cast<std::ptrdiff_t>(-1 - g->source) : -1;
+        for (auto c = cand; c != h; ++c) {
+          PairCandidate pc = candidates[static_cast<std::size_t>(c->source)];
+          if (pc.i != c->i) {  // oriented by key: j's image seen from i is the opposite shift
+            std::swap(pc.i, pc.j);
+            for (auto& x : pc.shift) x = static_cast<std::int8_t>(-x);
+          }
+          next.push_back({pc, c == cand ? old : -1});
+        }
+      } else {
+        // Still interacting but no longer proposed (a law's range was underestimated): keep it.
+        for (auto c = g; c != h; ++c) {
+          const auto o = static_cast<std::size_t>(-1 - c->source);
+          if (active[o] || was_active[o]) next.push_back({{c->i, c->j, shift[o]}, static_cast<std::ptrdiff_t>(o)});
+        }
+      }
+      g = h;
     }
   }
-  next.insert(next.end(), kept_active.begin(), kept_active.end());
-  // Memory order follows the particles (i, then j) so that laws stream through positions.
-  std::sort(next.begin(), next.end(), [](const Entry& a, const Entry& b) {
-    return a.pc.i != b.pc.i ? a.pc.i < b.pc.i : a.pc.j < b.pc.j;
-  });
 
   const std::size_t n = next.size();
   std::vector<std::uint8_t> new_was_active(n, 0);
@@ -102,11 +135,12 @@ void ContactTable::rebuild(std::span<const PairCandidate> candidates,
   }
   resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    key_i[k] = next[k].ki;
-    key_j[k] = next[k].kj;
-    i[k] = next[k].pc.i;
-    j[k] = next[k].pc.j;
-    shift[k] = next[k].pc.shift;
+    const PairCandidate& pc = next[k].pc;
+    key_i[k] = particles.id[pc.i];
+    key_j[k] = walls_ ? GlobalId(pc.j) : particles.id[pc.j];
+    i[k] = pc.i;
+    j[k] = pc.j;
+    shift[k] = pc.shift;
   }
   was_active.swap(new_was_active);
   for (std::size_t s = 0; s < state_.size(); ++s) state_[s].values.swap(new_state[s]);

@@ -126,3 +126,38 @@ TEST_CASE("swapping a pair's order flips its periodic image shift", "[contacts]"
   CHECK(t.i[0] == 0);
   CHECK(t.shift[0] == std::array<std::int8_t, 3>{-1, 0, 1});
 }
+
+// rebuild matches old rows to candidates on local indices, after checking each old row's
+// indices against its key: a store reordered since the last rebuild (without remap_local), and
+// ids that are not in local order, must still carry every state by key.
+TEST_CASE("state follows the key when the store was reordered since the last rebuild", "[contacts]") {
+  ParticleStore p = line_of(5);
+  p.permute(std::vector<Index>{4, 2, 0, 3, 1});  // local k now holds id 4, 2, 0, 3, 1
+  auto at = [&](GlobalId id) { return p.local(id); };
+  ContactTable t;
+  const int vol = t.register_state("bridge_volume", -1.0);
+  std::vector<PairCandidate> c1{{at(0), at(1), {0, 0, 0}}, {at(3), at(2), {0, 0, 0}}, {at(4), at(0), {0, 0, 0}}};
+  t.rebuild(c1, p);
+  REQUIRE(t.size() == 3);
+  t.state(vol)[find(t, 0, 1)] = 1.0;
+  t.state(vol)[find(t, 2, 3)] = 23.0;
+  t.state(vol)[find(t, 0, 4)] = 4.0;
+  t.begin_step();
+  t.active[find(t, 0, 4)] = 1;  // (0,4) interacts but will not be proposed again
+  t.detect_events();
+  t.end_step();
+  p.permute(std::vector<Index>{2, 0, 4, 1, 3});  // the table's local indices are now stale
+  std::vector<PairCandidate> c2{{at(2), at(3), {0, 0, 0}}, {at(1), at(0), {0, 0, 0}}, {at(3), at(4), {0, 0, 0}}};
+  t.rebuild(c2, p);
+  REQUIRE(t.size() == 4);
+  CHECK(t.state(vol)[find(t, 0, 1)] == 1.0);
+  CHECK(t.state(vol)[find(t, 2, 3)] == 23.0);
+  CHECK(t.state(vol)[find(t, 0, 4)] == 4.0);   // kept: still active
+  CHECK(t.state(vol)[find(t, 3, 4)] == -1.0);  // new
+  for (std::size_t c = 0; c < t.size(); ++c) {
+    CHECK(p.id[t.i[c]] == t.key_i[c]);
+    CHECK(p.id[t.j[c]] == t.key_j[c]);
+    CHECK(t.key_i[c] < t.key_j[c]);
+    if (c > 0) CHECK((t.i[c - 1] < t.i[c] || (t.i[c - 1] == t.i[c] && t.j[c - 1] < t.j[c])));
+  }
+}
