@@ -103,6 +103,7 @@ void Homogeneous::setup(Context& ctx) {
   pending_.assign(p.size(), 0.0);
   weight_.assign(p.size(), 0.0);
   new_contacts_.assign(p.size(), 0);
+  receives_.assign(p.size(), 0);
   touched_.reserve(p.size());
   if (distribute_at_start_ && !particles_carry_liquid) distribute(ctx);
 }
@@ -327,14 +328,34 @@ void Homogeneous::rupture_bridges(Context& ctx) {
     }
     return 1.0;
   };
+  // Only the rows naming a receiving sphere can change: listed first by one branch-free pass
+  // over the indices (a rupture touches two spheres; the two passes below ran over every row,
+  // 160 us a rupture in the wet 8000-sphere packing). The rows left out would add nothing, so
+  // the sums are the same numbers as over the whole table.
   const std::size_t m = t.size();
-  for (std::size_t c = 0; c < m; ++c) {
+  if (receives_.size() != pending_.size()) receives_.assign(pending_.size(), 0);
+  for (Index i : touched_) receives_[i] = 1;
+  spread_rows_.resize(m);
+  std::size_t n_rows = 0;
+  {
+    const Index* __restrict ti = t.i.data();
+    const Index* __restrict tj = t.j.data();
+    const std::uint8_t* __restrict receives = receives_.data();
+    std::uint32_t* __restrict rows = spread_rows_.data();
+    for (std::size_t c = 0; c < m; ++c) {
+      rows[n_rows] = static_cast<std::uint32_t>(c);
+      n_rows += receives[ti[c]] | receives[tj[c]];
+    }
+  }
+  for (std::size_t k = 0; k < n_rows; ++k) {
+    const std::size_t c = spread_rows_[k];
     if (!(volume[c] > 0)) continue;
     const Index i = t.i[c], j = t.j[c];
     if (pending_[i] > 0) weight_[i] += weight_of(c, j);
     if (pending_[j] > 0) weight_[j] += weight_of(c, i);
   }
-  for (std::size_t c = 0; c < m; ++c) {
+  for (std::size_t k = 0; k < n_rows; ++k) {
+    const std::size_t c = spread_rows_[k];
     if (!(volume[c] > 0)) continue;
     const Index i = t.i[c], j = t.j[c];
     double add = 0;
@@ -342,6 +363,7 @@ void Homogeneous::rupture_bridges(Context& ctx) {
     if (pending_[j] > 0 && weight_[j] > 0) add += pending_[j] * weight_of(c, i) / weight_[j];
     volume[c] += add;
   }
+  for (Index i : touched_) receives_[i] = 0;
   for (Index i : touched_) {
     if (!(weight_[i] > 0)) film[i] += pending_[i];
     pending_[i] = 0.0;

@@ -68,6 +68,8 @@ class Homogeneous final : public Component {
   std::vector<double> pending_, weight_;
   std::vector<int> new_contacts_;
   std::vector<Index> touched_;
+  std::vector<std::uint8_t> receives_;   // per sphere: 1 while it has liquid to spread (rupture_bridges)
+  std::vector<std::uint32_t> spread_rows_;  // the rows naming such a sphere, table order
 };
 
 class LiquidObserver final : public Observer {

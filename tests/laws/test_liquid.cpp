@@ -190,6 +190,35 @@ TEST_CASE("a ruptured bridge's liquid goes to its spheres and on to their remain
   }
 }
 
+// The same star with B listed after A1 and A2: its bridges to them are rows that name it as j
+// (keys are ordered by id), so its share must reach rows from either side.
+TEST_CASE("a ruptured bridge's liquid reaches the remaining bridges that name the sphere as j", "[laws][liquid]") {
+  const double V = 1e-12, rb = 0.5, rc = 0.3;
+  auto t = testing::make_sim(R"(
+granframe: 1
+materials: {glass: {density: 2700}}
+particles:
+  - add: {position: [-0.0009, 0, 0], radius: 0.0004, fixed: true}
+  - add: {position: [0, 0.0011, 0], radius: 0.0006, fixed: true}
+  - add: {position: [0, 0, 0], radius: 0.0005, fixed: true}
+  - add: {position: [0.0008, 0, 0], radius: 0.0003, velocity: [0.05, 0, 0], fixed: true}
+integrator: {type: velocity_verlet, dt: 1.0e-6}
+interactions:
+  - {type: elastic/linear, kn: 1000}
+  - {type: capillary/richefeu, kappa: 0.4}
+liquid: {type: liquid/homogeneous, bridge_volume: 1.0e-12}
+run: {steps: 1}
+)");
+  auto& sim = **t;
+  REQUIRE(liquid_series(sim).at("n_bridges") == 3);  // A1-B, A2-B, B-C
+  for (int s = 0; s < 2500; ++s) sim.step();
+  REQUIRE(bridge_between(sim, 2, 3) == 0.0);
+  CHECK(bridge_between(sim, 0, 2) == Approx(V + 0.5 * V * rb / (rb + rc)).epsilon(1e-14));
+  CHECK(bridge_between(sim, 1, 2) == Approx(V + 0.5 * V * rb / (rb + rc)).epsilon(1e-14));
+  CHECK(films(sim)[sim.particles().local(2)] == 0.0);
+  CHECK(films(sim)[sim.particles().local(3)] == Approx(V * rc / (rb + rc)).epsilon(1e-14));
+}
+
 TEST_CASE("distribute_at: action keeps the stages before liquid.distribute dry", "[laws][liquid][stages]") {
   auto t = testing::make_sim(R"(
 granframe: 1
