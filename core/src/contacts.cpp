@@ -21,6 +21,27 @@ int ContactTable::find_state(const std::string& name) const {
 }
 
 void ContactTable::resize(std::size_t n) {
+  // A table that grows by a few rows at a rebuild (a packing closing up) would otherwise move
+  // every column to memory the system has yet to map, page by page (~10 us a page on the
+  // machine of docs/performance.md): room for an eighth more is reserved, untouched until used.
+  if (n > i.capacity()) {
+    const std::size_t room = n + n / 8 + 64;
+    key_i.reserve(room);
+    key_j.reserve(room);
+    i.reserve(room);
+    j.reserve(room);
+    shift.reserve(room);
+    gap.reserve(room);
+    reduced_mass.reserve(room);
+    normal.reserve(room);
+    relative_velocity.reserve(room);
+    fn_contact.reserve(room);
+    fn_cohesion.reserve(room);
+    ft.reserve(room);
+    active.reserve(room);
+    was_active.reserve(room);
+    for (auto& s : state_) s.values.reserve(room);
+  }
   key_i.resize(n);
   key_j.resize(n);
   i.resize(n);
@@ -125,13 +146,16 @@ void ContactTable::rebuild(std::span<const PairCandidate> candidates,
 
   const std::size_t n = next.size();
   std::vector<std::uint8_t> new_was_active(n, 0);
-  std::vector<std::vector<double>> new_state(state_.size());
-  for (std::size_t s = 0; s < state_.size(); ++s) new_state[s].assign(n, state_[s].initial);
-  for (std::size_t k = 0; k < n; ++k) {
-    if (next[k].old < 0) continue;
-    const auto o = static_cast<std::size_t>(next[k].old);
-    new_was_active[k] = was_active[o];
-    for (std::size_t s = 0; s < state_.size(); ++s) new_state[s][k] = state_[s].values[o];
+  for (std::size_t k = 0; k < n; ++k)
+    if (next[k].old >= 0) new_was_active[k] = was_active[static_cast<std::size_t>(next[k].old)];
+  // Each state column is rewritten through one spare buffer, swapped in turn with the columns
+  // (the spare ends up with the last column's old memory): no fresh memory per column.
+  std::vector<double> spare;
+  for (auto& column : state_) {
+    spare.assign(n, column.initial);
+    for (std::size_t k = 0; k < n; ++k)
+      if (next[k].old >= 0) spare[k] = column.values[static_cast<std::size_t>(next[k].old)];
+    column.values.swap(spare);
   }
   resize(n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -143,7 +167,6 @@ void ContactTable::rebuild(std::span<const PairCandidate> candidates,
     shift[k] = pc.shift;
   }
   was_active.swap(new_was_active);
-  for (std::size_t s = 0; s < state_.size(); ++s) state_[s].values.swap(new_state[s]);
   made.clear();
   broken.clear();
 }
