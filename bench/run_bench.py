@@ -6,7 +6,9 @@ per particle-step against N when matplotlib is available).
 usage: bench/run_bench.py [--build build] [--steps 2000] [--reps 5] [--scaling] [--max-k 5]
 Runs, in each repetition and within the same minute: granframe dry (1 and 2 threads), granframe
 wet (capillary/richefeu + liquid/homogeneous, 1 and 2 threads), LAMMPS pair granular (1 and 2
-MPI ranks). --scaling adds periodic tilings of the packing, 8000 k^3 spheres for k = 1..max-k.
+MPI ranks); the one-core runs of both codes pinned, once on each of the first two cores (they
+need not be equally fast). --scaling adds periodic tilings of the packing, 8000 k^3 spheres for
+k = 1..max-k, pinned to the faster core.
 Timing only: nothing here is a test. Run it on a quiet machine.
 """
 import argparse, os, platform, re, shutil, statistics, subprocess, sys, tempfile, time
@@ -15,16 +17,18 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
-def sh(cmd, cwd=None):
+def sh(cmd, cwd=None, cpu=None):
+    """cpu: run pinned to that core (and its children), as the 1-core runs of both codes are."""
     t0 = time.time()
-    r = subprocess.run(cmd, cwd=cwd, shell=True, capture_output=True, text=True)
+    pin = (lambda: os.sched_setaffinity(0, {cpu})) if cpu is not None else None
+    r = subprocess.run(cmd, cwd=cwd, shell=True, capture_output=True, text=True, preexec_fn=pin)
     if r.returncode != 0:
         sys.exit(f"bench: command failed ({r.returncode}): {cmd}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")
     return r.stdout + r.stderr, time.time() - t0
 
 
-def peak_rss_kb(cmd, cwd=None):
-    out, _ = sh(f"/usr/bin/time -f 'PEAK_RSS_KB %M' {cmd}", cwd)
+def peak_rss_kb(cmd, cwd=None, cpu=None):
+    out, _ = sh(f"/usr/bin/time -f 'PEAK_RSS_KB %M' {cmd}", cwd, cpu)
     m = re.search(r"PEAK_RSS_KB (\d+)", out)
     return int(m.group(1)) if m else None, out
 
@@ -68,8 +72,8 @@ def granframe_scene(work, packing, lo, hi, steps, template="dry_periodic_8000.ya
     return path
 
 
-def run_granframe(exe, scene, threads, work):
-    rss, out = peak_rss_kb(f"{exe} run {scene} -o {work}/gf_out --quiet --threads {threads}")
+def run_granframe(exe, scene, threads, work, cpu=None):
+    rss, out = peak_rss_kb(f"{exe} run {scene} -o {work}/gf_out --quiet --threads {threads}", cpu=cpu)
     m = re.search(r"\(([0-9.e+-]+) s measured, ([0-9.e+-]+) s per particle-step\)", out)
     nb = re.search(r"neighbour search: (\d+) builds, (\d+) candidate pairs \(([0-9.]+) per particle\), (\d+) interacting", out)
     table = out[m.start():] if m else ""
@@ -77,11 +81,11 @@ def run_granframe(exe, scene, threads, work):
     return float(m.group(2)), rss, nb.groups() if nb else None, table
 
 
-def run_lammps(work, ranks, steps, natoms):
+def run_lammps(work, ranks, steps, natoms, cpu=None):
     cmd = f"lmp -in lammps_bench.in -log none -screen none -var nsteps {steps}"
     if ranks > 1:
         cmd = f"mpirun --allow-run-as-root --oversubscribe -np {ranks} " + cmd.replace("-screen none", "-screen none")
-    out, _ = sh(cmd.replace("-log none", "-log lmp.log"), cwd=work)
+    out, _ = sh(cmd.replace("-log none", "-log lmp.log"), cwd=work, cpu=cpu)
     log = open(os.path.join(work, "lmp.log")).read()
     m = re.search(r"Loop time of ([0-9.e+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
     loop = float(m.group(1))
@@ -139,39 +143,52 @@ def main():
     dry = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
     wet = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps, "wet_periodic_8000.yaml")
     rows, nbinfo, rss, profile = {}, {}, {}, {}
+    # One-core runs of both codes are pinned, each on each of the first two cores: this VM's two
+    # cores need not be equally fast (docs/performance.md, sixth round), and a ratio between runs
+    # on different cores would measure the cores. Two threads / two ranks are not pinned (mpirun
+    # binds its ranks itself).
+    cores = sorted(os.sched_getaffinity(0))[:2]
+    gf_key = lambda label, threads, cpu: (f"granframe {label}, {threads} thread{'s' if threads > 1 else ''}"
+                                          + (f", core {cpu}" if cpu is not None else ""))
+    lmp_key = lambda ranks, cpu: (f"LAMMPS pair granular, {ranks} MPI rank{'s' if ranks > 1 else ''}"
+                                  + (f", core {cpu}" if cpu is not None else ""))
     rep_line_cost = []
     for rep in range(args.reps):
         # One repetition = every configuration once, back to back: the ratios compare runs made
         # within the same minute on a machine whose load changes.
         rep_line_cost.append(line_cost())
         for label, scene in (("dry", dry), ("wet", wet)):
-            for threads in (1, 2):
-                t, r, nb, table = run_granframe(exe, scene, threads, work)
-                key = f"granframe {label}, {threads} thread{'s' if threads > 1 else ''}"
+            for threads, cpu in [(1, c) for c in cores] + [(2, None)]:
+                t, r, nb, table = run_granframe(exe, scene, threads, work, cpu)
+                key = gf_key(label, threads, cpu)
                 rows.setdefault(key, []).append(t)
                 nbinfo[label] = nb or nbinfo.get(label)
-                rss.setdefault(key, []).append(r)
-                if (label, threads) not in profile or t <= min(rows[key]):
-                    profile[(label, threads)] = table
-        for ranks in (1, 2):
-            t, z = run_lammps(work, ranks, args.steps, 8000)
-            rows.setdefault(f"LAMMPS pair granular, {ranks} MPI rank{'s' if ranks > 1 else ''}", []).append(t)
+                rss.setdefault(f"{label}, {threads}", []).append(r)
+                if (label, threads) not in profile or t <= profile[(label, threads)][0]:
+                    profile[(label, threads)] = (t, table)
+        for ranks, cpu in [(1, c) for c in cores] + [(2, None)]:
+            t, z = run_lammps(work, ranks, args.steps, 8000, cpu)
+            rows.setdefault(lmp_key(ranks, cpu), []).append(t)
         print(f"bench: repetition {rep + 1}/{args.reps} done ({time.time() - t_start:.0f} s)", flush=True)
     lmp_ver = sh("lmp -h | head -3")[0].strip().splitlines()[-1] if shutil.which("lmp") else "?"
     gf_ver = sh(f"{exe} --version")[0].strip()
     m = {k: med(v) for k, v in rows.items()}
-    g1, g2 = m["granframe dry, 1 thread"][0], m["granframe dry, 2 threads"][0]
-    w1, w2 = m["granframe wet, 1 thread"][0], m["granframe wet, 2 threads"][0]
-    l1, l2 = m["LAMMPS pair granular, 1 MPI rank"][0], m["LAMMPS pair granular, 2 MPI ranks"][0]
     # Ratios per repetition (runs of the same minute), then their median and range.
     def per_rep(a, b):
         return med([x / y for x, y in zip(rows[a], rows[b])])
-    r_l1 = per_rep("granframe dry, 1 thread", "LAMMPS pair granular, 1 MPI rank")
-    r_l2 = per_rep("granframe dry, 2 threads", "LAMMPS pair granular, 2 MPI ranks")
-    r_s = per_rep("granframe dry, 1 thread", "granframe dry, 2 threads")
-    r_sw = per_rep("granframe wet, 1 thread", "granframe wet, 2 threads")
-    r_w = per_rep("granframe wet, 1 thread", "granframe dry, 1 thread")
-    r_w2 = per_rep("granframe wet, 2 threads", "granframe dry, 2 threads")
+    # Per core, then the target is judged on the less favourable core: granframe / LAMMPS and
+    # wet / dry on the core where the ratio is higher, the speed-up against the faster core's
+    # one-thread run (on the slower core it comes out higher).
+    worst = lambda per_core, pick: pick(per_core.values(), key=lambda r: r[0])
+    r_l1c = {c: per_rep(gf_key("dry", 1, c), lmp_key(1, c)) for c in cores}
+    r_sc = {c: per_rep(gf_key("dry", 1, c), gf_key("dry", 2, None)) for c in cores}
+    r_swc = {c: per_rep(gf_key("wet", 1, c), gf_key("wet", 2, None)) for c in cores}
+    r_wc = {c: per_rep(gf_key("wet", 1, c), gf_key("dry", 1, c)) for c in cores}
+    r_l1, r_s, r_sw, r_w = worst(r_l1c, max), worst(r_sc, min), worst(r_swc, min), worst(r_wc, max)
+    r_l2 = per_rep(gf_key("dry", 2, None), lmp_key(2, None))
+    r_w2 = per_rep(gf_key("wet", 2, None), gf_key("dry", 2, None))
+    fast = min(cores, key=lambda c: m[gf_key("dry", 1, c)][0])  # the scaling runs are pinned there
+    l1 = m[lmp_key(1, fast)][0]
     scaling = []
     if args.scaling:
         for k in range(1, args.max_k + 1):
@@ -179,7 +196,7 @@ def main():
             n, nlo, nhi = tile_packing(os.path.join(work, "packing8000.txt"), pk, k)
             steps = max(20, int(args.steps * 8000 / n))
             sc = granframe_scene(work, pk, nlo, nhi, steps)
-            t, r, nb, _ = run_granframe(exe, sc, 1, work)
+            t, r, nb, _ = run_granframe(exe, sc, 1, work, fast)
             scaling.append((n, steps, t, r, nb))
             os.remove(pk)
             print(f"bench: N = {n}: {t:.3g} s per particle-step, peak RSS {r} kB ({time.time() - t_start:.0f} s)", flush=True)
@@ -219,17 +236,28 @@ def main():
                   f"{lines_before[2]:.2f} / {lines_after[2]:.2f} us. On this VM the second figure is about 12 us in some "
                   "quarter hours and about 40 us in others (docs/performance.md, fifth round); the 2-thread runs follow it."]
         if all(rep_line_cost):
-            lines += ["", "Per repetition, that figure at its start and the dry 2-thread speed-up: "
+            lines += ["", f"Per repetition, that figure at its start and the dry 2-thread speed-up against core {fast}'s "
+                      "one-thread run: "
                       + "; ".join(f"{c[1]:.0f} us, {a / b:.2f}" for c, a, b in
-                                  zip(rep_line_cost, rows["granframe dry, 1 thread"], rows["granframe dry, 2 threads"])) + "."]
-    lines += ["", "Ratios: median over the repetitions of the ratio within a repetition (min - max).", "",
-              "| ratio | median | min - max | target | |", "|---|---|---|---|---|",
-              f"| granframe dry 1 thread / LAMMPS 1 rank | {r_l1[0]:.2f} | {r_l1[1]:.2f} - {r_l1[2]:.2f} | <= 0.5 | {ok(r_l1[0], 0.5)} |",
-              f"| granframe dry 2 threads / LAMMPS 2 ranks | {r_l2[0]:.2f} | {r_l2[1]:.2f} - {r_l2[2]:.2f} | <= 0.5 | {ok(r_l2[0], 0.5)} |",
-              f"| granframe dry speed-up 1 -> 2 threads | {r_s[0]:.2f} | {r_s[1]:.2f} - {r_s[2]:.2f} | >= 1.8 | {ok(r_s[0], 1.8, False)} |",
-              f"| granframe wet speed-up 1 -> 2 threads | {r_sw[0]:.2f} | {r_sw[1]:.2f} - {r_sw[2]:.2f} | >= 1.8 | {ok(r_sw[0], 1.8, False)} |",
-              f"| granframe wet / dry, 1 thread | {r_w[0]:.2f} | {r_w[1]:.2f} - {r_w[2]:.2f} | <= 1.5 | {ok(r_w[0], 1.5)} |",
-              f"| granframe wet / dry, 2 threads | {r_w2[0]:.2f} | {r_w2[1]:.2f} - {r_w2[2]:.2f} | <= 1.5 | {ok(r_w2[0], 1.5)} |"]
+                                  zip(rep_line_cost, rows[gf_key("dry", 1, fast)], rows[gf_key("dry", 2, None)])) + "."]
+    if len(cores) == 2:
+        a, b = cores
+        ga, gb = m[gf_key("dry", 1, a)][0], m[gf_key("dry", 1, b)][0]
+        la, lb = m[lmp_key(1, a)][0], m[lmp_key(1, b)][0]
+        lines += ["", f"The two cores, one-core runs (medians): granframe dry {ga:.3g} on core {a}, {gb:.3g} on core {b} "
+                  f"(core {b} / core {a} = {gb / ga:.2f}); LAMMPS 1 rank {la:.3g} and {lb:.3g} ({lb / la:.2f}). A ratio "
+                  "between the two codes compares runs on the same core; the speed-up to 2 threads is quoted against each "
+                  "core's one-thread run, and judged against the faster one (docs/performance.md, sixth round)."]
+    per_core = lambda d: ", ".join(f"core {c}: {d[c][0]:.2f}" for c in cores)
+    lines += ["", "Ratios: median over the repetitions of the ratio within a repetition (min - max); for the one-thread "
+              "ratios, the less favourable core's (both cores' medians in the last column).", "",
+              "| ratio | median | min - max | target | | per core |", "|---|---|---|---|---|---|",
+              f"| granframe dry 1 thread / LAMMPS 1 rank | {r_l1[0]:.2f} | {r_l1[1]:.2f} - {r_l1[2]:.2f} | <= 0.5 | {ok(r_l1[0], 0.5)} | {per_core(r_l1c)} |",
+              f"| granframe dry 2 threads / LAMMPS 2 ranks | {r_l2[0]:.2f} | {r_l2[1]:.2f} - {r_l2[2]:.2f} | <= 0.5 | {ok(r_l2[0], 0.5)} | |",
+              f"| granframe dry speed-up 1 -> 2 threads | {r_s[0]:.2f} | {r_s[1]:.2f} - {r_s[2]:.2f} | >= 1.8 | {ok(r_s[0], 1.8, False)} | {per_core(r_sc)} |",
+              f"| granframe wet speed-up 1 -> 2 threads | {r_sw[0]:.2f} | {r_sw[1]:.2f} - {r_sw[2]:.2f} | >= 1.8 | {ok(r_sw[0], 1.8, False)} | {per_core(r_swc)} |",
+              f"| granframe wet / dry, 1 thread | {r_w[0]:.2f} | {r_w[1]:.2f} - {r_w[2]:.2f} | <= 1.5 | {ok(r_w[0], 1.5)} | {per_core(r_wc)} |",
+              f"| granframe wet / dry, 2 threads | {r_w2[0]:.2f} | {r_w2[1]:.2f} - {r_w2[2]:.2f} | <= 1.5 | {ok(r_w2[0], 1.5)} | |"]
     # What limits a target that is not met (the analysis behind it: docs/performance.md).
     limits = []
     if r_l1[0] > 0.5 or r_l2[0] > 0.5:
@@ -285,16 +313,16 @@ def main():
             lines += ["", f"granframe {label}: neighbour search over the run: {nb[0]} builds, {nb[1]} candidate pairs "
                       f"({nb[2]} per particle), {nb[3]} interacting pairs at the end "
                       f"({2 * int(nb[3]) / 8000:.2f} contacts per particle). Peak RSS (8000 spheres, whole process, 1 thread): "
-                      f"{statistics.median(rss[f'granframe {label}, 1 thread'])} kB."]
+                      f"{statistics.median(rss[f'{label}, 1'])} kB."]
     for label in ("dry", "wet"):
         for threads in (1, 2):
             if (label, threads) in profile:
                 lines += ["", f"Profile, granframe {label}, {threads} thread{'s' if threads > 1 else ''} (the run's timer table, "
-                          "fastest repetition):", "", "```", profile[(label, threads)], "```"]
+                          "fastest run):", "", "```", profile[(label, threads)][1], "```"]
     if scaling:
         lines += ["", "## N-scaling (dry, 1 thread)", "",
                   "Periodic k x k x k tilings of the packing (same density, same contacts per particle); steps = "
-                  f"max(20, {args.steps} x 8000 / N).", "",
+                  f"max(20, {args.steps} x 8000 / N); pinned to core {fast}, the faster one above.", "",
                   "| N | steps | s per particle-step | vs N = 8000 | peak RSS (kB) | RSS per particle (B) | candidate pairs per particle |",
                   "|---|---|---|---|---|---|---|"]
         t0 = scaling[0][2]
@@ -313,7 +341,7 @@ def main():
             import matplotlib.pyplot as plt
             fig, ax = plt.subplots(figsize=(5, 3.5))
             ax.semilogx([s[0] for s in scaling], [s[2] for s in scaling], "o-", label="granframe, 1 thread")
-            ax.axhline(l1, color="gray", ls="--", label="LAMMPS 1 rank, N = 8000")
+            ax.axhline(l1, color="gray", ls="--", label=f"LAMMPS 1 rank, N = 8000 (core {fast})")
             ax.set_ylim(0, max(max(ts), l1) * 1.2)
             ax.set_xlabel("number of spheres N")
             ax.set_ylabel("s per particle-step")
