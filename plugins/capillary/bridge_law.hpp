@@ -93,6 +93,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       // listed and their attractions (an exponential each) computed in a loop of independent
       // calls that the core overlaps; then every row subtracts its part, 0.0 for rows without a
       // bonded bridge (which changes no bit), so the numbers are those of a plain loop.
+      const simd::Level level = simd::level();
       simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=, &law](std::size_t first, std::size_t last) {
         const double* __restrict vol = volumes;
         const double* __restrict gap = gaps;
@@ -107,9 +108,19 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
         double take[B];         // what each row of the block subtracts from fn_cohesion (0: nothing)
         for (std::size_t block = first; block < last; block += B) {
           const std::size_t m = std::min(last, block + B) - block;
-          std::uint64_t stale = 0;  // a new or changed bridge in the block (rare); 64 bits: vectorises
-          for (std::size_t k = 0; k < m; ++k)
-            stale |= static_cast<std::uint64_t>((vol[block + k] > 0.0) & (vol[block + k] != cv[block + k]));
+          // A new or changed bridge in the block (rare): a positive volume whose bits differ from
+          // the cached one's. On the bits as integers (a positive double is a positive int64),
+          // compiled for the widest vector level: as a loop of double compares it stayed scalar
+          // and was a third of this law's time.
+          std::int64_t stale = 0;
+          simd::run(level, [&] {
+            std::int64_t any = 0;
+            for (std::size_t k = 0; k < m; ++k) {
+              const auto v = std::bit_cast<std::int64_t>(vol[block + k]), w = std::bit_cast<std::int64_t>(cv[block + k]);
+              any |= v > 0 ? v ^ w : 0;
+            }
+            stale = any;
+          });
           if (stale) {
             for (std::size_t c = block; c < block + m; ++c) {
               const double v = vol[c];
