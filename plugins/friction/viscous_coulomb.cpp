@@ -321,21 +321,11 @@ class ViscousCoulomb final : public Interaction {
       int* mine = contacts_.data() + static_cast<std::size_t>(omp_get_thread_num()) * np;
       count(ctx.pairs, false, mine);
       count(ctx.wall_contacts, true, mine);
-      // Each thread its own spheres (the kernel's split, where the integrator moves them).
-      const auto& split = p.thread_spheres;
-      const bool follow = simd::covers(split, 0, np) && split.size() == static_cast<std::size_t>(omp_get_num_threads()) + 1;
-      auto sum_counts = [&](std::ptrdiff_t i) {
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t i = 0; i < n_spheres; ++i) {
         int z = 0;
         for (int k = 0; k < threads; ++k) z += contacts_[static_cast<std::size_t>(k) * np + i];
         shared_compliance_[i] = p.is_fixed(static_cast<Index>(i)) || z == 0 ? 0.0 : z * unit_compliance_[i];
-      };
-#pragma omp barrier
-      if (follow) {
-        const int me = omp_get_thread_num();
-        for (std::size_t i = split[me]; i < split[me + 1]; ++i) sum_counts(static_cast<std::ptrdiff_t>(i));
-      } else {
-#pragma omp for schedule(static)
-        for (std::ptrdiff_t i = 0; i < n_spheres; ++i) sum_counts(i);
       }
     }
     return listed;
