@@ -213,10 +213,6 @@ int main(int argc, char** argv) {
   run->add_flag("--verbose", verbose, "debug logging (names the plugin libraries loaded)");
   run->add_flag("--force", force, "run even when dt exceeds a stable bound");
   run->add_flag("--quiet", quiet, "no progress line");
-  bool no_balance = false;
-  run->add_flag("--no-balance", no_balance,
-                "keep the threads' shares of the spheres equal (default: moved to even out their measured times; "
-                "the results are the same bits either way)");
   std::string resume;
   std::int64_t stop_at_step = -1;
   run->add_option("--stop-at-step", stop_at_step, "stop cleanly at this step with a checkpoint, as on Ctrl-C (exit 130)");
@@ -285,7 +281,6 @@ int main(int argc, char** argv) {
     ro.write_output = run->parsed() && !dry_run;
     ro.resume = resume;
     ro.stop_at_step = stop_at_step;
-    ro.balance_threads = !no_balance;
     omp_set_num_threads(threads);
     Simulation sim(std::move(scene), registry, ro, log);
     sim.build();

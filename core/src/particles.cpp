@@ -1,6 +1,5 @@
 // Particle store bookkeeping: adding, extension fields, permutation, id lookup.
 #include <granframe/particles.hpp>
-#include <granframe/simd.hpp>
 
 #include <numbers>
 
@@ -104,13 +103,11 @@ void ParticleStore::clear_forces() {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(force.size());
   double* __restrict f = reinterpret_cast<double*>(force.data());
   double* __restrict t = reinterpret_cast<double*>(torque.data());
-  // On the threads' split of the spheres, so that each clears the lines it then sums into.
-  simd::for_ranges(0, static_cast<std::size_t>(n), 2048, thread_spheres, [=](std::size_t first, std::size_t last) {
-    for (std::size_t i = first; i < last; ++i) {
-      f[3 * i] = f[3 * i + 1] = f[3 * i + 2] = 0.0;
-      t[3 * i] = t[3 * i + 1] = t[3 * i + 2] = 0.0;
-    }
-  });
+#pragma omp parallel for schedule(static) if (n > 2048)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    f[3 * i] = f[3 * i + 1] = f[3 * i + 2] = 0.0;
+    t[3 * i] = t[3 * i + 1] = t[3 * i + 2] = 0.0;
+  }
 }
 
 }  // namespace granframe

@@ -483,16 +483,13 @@ void Simulation::compute_geometry(ContactTable& t) {
         }
 #pragma omp barrier
       for (int k = omp_get_thread_num(); k < shares; k += nt) {
-        const auto t0 = Clock::now();
         GhostCursor cursor{handover_row_.data(), ghost_of_handover_.data(), handover_start_[k], handover_start_[k + 1], copy};
         for (std::size_t b = share_row_[k]; b < share_row_[k + 1]; b += simd::kBlock) {
           const std::size_t e = std::min(share_row_[k + 1], b + simd::kBlock);
           simd::run(level, [&] { block(b, e, &cursor); });
         }
-        share_busy_[static_cast<std::size_t>(k)] += since(t0);  // each thread its own share's slot
       }
     }
-    ++busy_steps_;
   } else {
     for (std::size_t c = 0; c < n; ++c) {
       const Index i = t.i[c];
@@ -535,30 +532,15 @@ void Simulation::plan_assembly() {
   const std::size_t blocks = (np + simd::kBlock - 1) / simd::kBlock;
   share_sphere_.assign(shares + 1, np);
   share_row_.assign(shares + 1, nc);
-  if (!options_.thread_split.empty() && options_.thread_split.size() + 1 == static_cast<std::size_t>(shares)) {
-    share_split_ = {0.0};
-    share_split_.insert(share_split_.end(), options_.thread_split.begin(), options_.thread_split.end());
-    share_split_.push_back(1.0);
-  }
-  const bool balanced = share_split_.size() == static_cast<std::size_t>(shares) + 1;
   for (int t = 0; t < shares; ++t) {
     const std::size_t q = blocks / shares, r = blocks % shares;
-    std::size_t first_block = t * q + std::min<std::size_t>(t, r);
-    if (balanced)  // balance_shares moved the boundaries: whole blocks, at least one per share
-      first_block = std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(share_split_[t] * double(blocks))),
-                                            static_cast<std::size_t>(t), blocks - static_cast<std::size_t>(shares - t));
+    const std::size_t first_block = t * q + std::min<std::size_t>(t, r);
     share_sphere_[t] = std::min(np, first_block * simd::kBlock);
     share_row_[t] = static_cast<std::size_t>(
         std::lower_bound(pairs_.i.begin(), pairs_.i.end(), static_cast<Index>(share_sphere_[t])) - pairs_.i.begin());
   }
   pairs_.thread_rows.clear();
-  particles_.thread_spheres.clear();
-  if (shares > 1) {
-    pairs_.thread_rows = share_row_;
-    particles_.thread_spheres = share_sphere_;
-  }
-  share_busy_.assign(static_cast<std::size_t>(shares), 0.0);
-  busy_steps_ = 0;
+  if (shares > 1) pairs_.thread_rows = share_row_;
   if (shares == 1) {
     for (auto* v : {&foreign_start_, &foreign_row_, &handover_row_, &handover_slot_, &ghost_sphere_, &ghost_start_,
                     &ghost_of_handover_})
@@ -757,56 +739,7 @@ void Simulation::assemble_wall_forces() {
   }
 }
 
-// Thread balance. The shares start equal in spheres; a thread whose share takes longer (a core
-// the host runs slower, measured 1.2-1.45 x on this VM's two cores, or a share with more rows)
-// then holds up every parallel loop of the step. Every kBalanceSteps steps the shares' geometry
-// times are compared and, if the slowest is more than 3 % above what an even split would take,
-// the boundaries move halfway towards shares proportional to the measured speeds (halfway: a
-// measurement is noisy, and a core's speed depends a little on its share). The integrator and
-// the laws follow the new split (ParticleStore::thread_spheres, ContactTable::thread_rows);
-// the numbers do not depend on it (tests/unit/test_thread_determinism.cpp).
-void Simulation::balance_shares() {
-  constexpr std::int64_t kBalanceSteps = 100;
-  const int shares = static_cast<int>(share_sphere_.size()) - 1;
-  if (!options_.balance_threads || !options_.thread_split.empty() || shares < 2 || busy_steps_ < kBalanceSteps ||
-      share_busy_.size() != static_cast<std::size_t>(shares))
-    return;
-  const double blocks = std::ceil(double(particles_.size()) / double(simd::kBlock));
-  std::vector<double> speed(static_cast<std::size_t>(shares));
-  double total_speed = 0, slowest = 0;
-  for (int k = 0; k < shares; ++k) {
-    const double t = share_busy_[k], work = double(share_sphere_[k + 1] - share_sphere_[k]) / double(simd::kBlock);
-    if (!(t > 0)) {
-      std::fill(share_busy_.begin(), share_busy_.end(), 0.0);
-      busy_steps_ = 0;
-      return;
-    }
-    speed[k] = work / t;
-    total_speed += speed[k];
-    slowest = std::max(slowest, t);
-  }
-  const double even = blocks / total_speed;  // every share done at once
-  std::fill(share_busy_.begin(), share_busy_.end(), 0.0);
-  busy_steps_ = 0;
-  if (slowest < 1.03 * even) return;
-  std::vector<double> split(static_cast<std::size_t>(shares) + 1, 0.0);
-  split[shares] = 1.0;
-  double target = 0;
-  bool moved = false;
-  for (int k = 1; k < shares; ++k) {
-    target += speed[k - 1] / total_speed;
-    const double now = double(share_sphere_[k]) / double(simd::kBlock) / blocks;
-    split[k] = now + 0.5 * (target - now);
-    moved |= std::abs(split[k] - now) * blocks >= 1.0;
-  }
-  if (!moved) return;
-  share_split_ = split;
-  ++rebalances_;
-  plan_assembly();
-}
-
 void Simulation::interaction_phase() {
-  balance_shares();
   // The pair table's force slots are cleared by compute_geometry, in its pass.
   auto t0 = Clock::now();
   wall_contacts_.begin_step();
@@ -1344,17 +1277,8 @@ int Simulation::run() {
              ns.builds, pairs_.size(), 2.0 * pairs_.size() / std::max<std::size_t>(1, particles_.owned()),
              pairs_.active_count(), wall_contacts_.active_count());
   if (share_sphere_.size() > 2)  // what the threads exchange each step (docs/performance.md, fifth round)
-    log_->info("thread shares: {}, {} pair rows naming another share's sphere (force hand-overs), {} ghost spheres; "
-               "spheres per share {}{}",
-               share_sphere_.size() - 1, foreign_row_.size(), ghost_sphere_.size(),
-               [&] {
-                 std::string sizes;
-                 for (std::size_t k = 0; k + 1 < share_sphere_.size(); ++k)
-                   sizes += fmt::format("{}{}", k ? " / " : "", share_sphere_[k + 1] - share_sphere_[k]);
-                 return sizes;
-               }(),
-               rebalances_ > 0 ? fmt::format(" (moved {} times to even out the threads' times)", rebalances_)
-                               : std::string(options_.balance_threads ? " (even)" : " (even: --no-balance)"));
+    log_->info("thread shares: {}, {} pair rows naming another share's sphere (force hand-overs), {} ghost spheres",
+               share_sphere_.size() - 1, foreign_row_.size(), ghost_sphere_.size());
   log_->info("{}", timers_.report(ctx_->step, particles_.owned()));
   return status;
 }

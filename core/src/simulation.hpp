@@ -21,10 +21,6 @@ struct RunOptions {
   std::string command_line;
   std::string resume;         // checkpoint file to continue from
   std::int64_t stop_at_step = -1;  // stop cleanly there, as if interrupted (tests, batch slots)
-  bool balance_threads = true;     // move the thread shares' boundaries to even out their times
-  // Tests and experiments: the inner share boundaries as fractions of the spheres (one per
-  // boundary, ascending), used when the thread count matches; balancing then stays off.
-  std::vector<double> thread_split;
 };
 
 // Exit statuses of docs/interface.md.
@@ -117,7 +113,6 @@ class Simulation {
   void scatter_forces();
   void assemble_wall_forces();
   void plan_assembly();
-  void balance_shares();
   double interaction_range() const;
   void record_series();
   void fire_observers(const std::string& at);
@@ -171,13 +166,6 @@ class Simulation {
   mutable std::vector<double> kinetic_chunks_;  // kinetic_energy()'s partial sums
   std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
   std::uint64_t planned_generation_ = ~std::uint64_t{0};  // pair-table generation the plan was made for
-  // Thread balance (balance_shares): where the share boundaries sit, as fractions of the sphere
-  // blocks (empty: equal shares), and each share's measured geometry time since the last look.
-  std::vector<double> share_split_;
-  std::vector<double> share_busy_;
-  std::int64_t busy_steps_ = 0;
-  bool balance_threads_ = true;
-  int rebalances_ = 0;
 
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;

@@ -97,25 +97,24 @@ class VelocityVerlet final : public Integrator {
     const double* __restrict inertia = p.inertia.data();
     const std::uint8_t* __restrict flags = p.flags.data();
     const simd::Level level = simd::level();
-    // Each thread moves the spheres whose forces it summed (the kernel's split,
-    // ParticleStore::thread_spheres): their lines stay on its core.
     if (level == simd::Level::baseline) {
       // Without AVX2 the block's staging costs more than two-wide divisions save: per sphere.
-      simd::for_ranges(0, p.owned(), 4096, p.thread_spheres, [=](std::size_t first, std::size_t last) {
-        for (std::size_t i = first; i < last; ++i) {
-          const bool free = !(flags[i] & kFixed);
-          const double a = h / mass[i], alpha = h / inertia[i];
-          for (int d = 0; d < 3; ++d) {
-            const double vd = v[3 * i + d] + a * f[3 * i + d], wd = w[3 * i + d] + alpha * q[3 * i + d];
-            v[3 * i + d] = free ? vd : v[3 * i + d];
-            w[3 * i + d] = free ? wd : w[3 * i + d];
-            if (drift) x[3 * i + d] += dt * v[3 * i + d];
-          }
+      const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(p.owned());
+#pragma omp parallel for schedule(static) if (count > 4096)
+      for (std::ptrdiff_t k = 0; k < count; ++k) {
+        const std::size_t i = static_cast<std::size_t>(k);
+        const bool free = !(flags[i] & kFixed);
+        const double a = h / mass[i], alpha = h / inertia[i];
+        for (int d = 0; d < 3; ++d) {
+          const double vd = v[3 * i + d] + a * f[3 * i + d], wd = w[3 * i + d] + alpha * q[3 * i + d];
+          v[3 * i + d] = free ? vd : v[3 * i + d];
+          w[3 * i + d] = free ? wd : w[3 * i + d];
+          if (drift) x[3 * i + d] += dt * v[3 * i + d];
         }
-      });
+      }
       return;
     }
-    simd::for_shares(level, 0, p.owned(), 4096, p.thread_spheres, [=](std::size_t b, std::size_t e) {
+    simd::for_blocks(level, 0, p.owned(), 4096, [=](std::size_t b, std::size_t e) {
       constexpr std::size_t B = simd::kBlock;
       // Per sphere h/m and h/I, then the kick over the block's 3 (e - b) contiguous components,
       // each with its sphere's factor (repeated three times so that the loop is plain).

@@ -62,13 +62,6 @@ class ParticleStore {
   void clear_forces();
   std::size_t owned_count = 0;
 
-  // How the kernel splits the owned spheres among its threads (thread k: [thread_spheres[k],
-  // thread_spheres[k+1])): the spheres whose forces it sums, so that a per-sphere loop on this
-  // split (simd::for_shares, for_ranges) moves each sphere on the core that holds its lines.
-  // Empty with one thread; any loop may ignore it (the split changes where work runs, never the
-  // numbers). The kernel moves it to balance the threads' measured times (docs/performance.md).
-  std::vector<std::size_t> thread_spheres;
-
  private:
   std::vector<ExtensionField> fields_;
   std::unordered_map<GlobalId, Index> id_to_local_;
