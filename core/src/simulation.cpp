@@ -532,9 +532,14 @@ void Simulation::plan_assembly() {
   const std::size_t blocks = (np + simd::kBlock - 1) / simd::kBlock;
   share_sphere_.assign(shares + 1, np);
   share_row_.assign(shares + 1, nc);
+  const auto& split = options_.thread_split;
+  const bool imposed = !split.empty() && split.size() + 1 == static_cast<std::size_t>(shares);
   for (int t = 0; t < shares; ++t) {
     const std::size_t q = blocks / shares, r = blocks % shares;
-    const std::size_t first_block = t * q + std::min<std::size_t>(t, r);
+    std::size_t first_block = t * q + std::min<std::size_t>(t, r);
+    if (imposed && t > 0)  // whole blocks, at least one per share
+      first_block = std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(split[t - 1] * double(blocks))),
+                                            static_cast<std::size_t>(t), blocks - static_cast<std::size_t>(shares - t));
     share_sphere_[t] = std::min(np, first_block * simd::kBlock);
     share_row_[t] = static_cast<std::size_t>(
         std::lower_bound(pairs_.i.begin(), pairs_.i.end(), static_cast<Index>(share_sphere_[t])) - pairs_.i.begin());

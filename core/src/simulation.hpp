@@ -21,6 +21,9 @@ struct RunOptions {
   std::string command_line;
   std::string resume;         // checkpoint file to continue from
   std::int64_t stop_at_step = -1;  // stop cleanly there, as if interrupted (tests, batch slots)
+  // Tests and experiments: the inner boundaries of the threads' shares as fractions of the
+  // spheres (one per boundary, ascending), used when the thread count matches; default equal.
+  std::vector<double> thread_split;
 };
 
 // Exit statuses of docs/interface.md.

@@ -64,16 +64,18 @@ struct State {
   std::vector<GlobalId> id;
   std::vector<Vec3> position, velocity, angular_velocity, force;
   std::size_t active = 0;
+  std::vector<std::size_t> shares;  // the kernel's split of the pair rows (ContactTable::thread_rows)
 };
 
-State run_with(int threads, int steps, const std::string& friction_options = "") {
+State run_with(int threads, int steps, const std::string& friction_options = "", std::vector<double> split = {}) {
   RunOptions options;
   options.threads = threads;
+  options.thread_split = std::move(split);
   auto t = testing::make_sim(packing_scene(friction_options), {}, options);
   auto& sim = **t;
   for (int s = 0; s < steps; ++s) sim.step();
   const auto& p = sim.particles();
-  return {p.id, p.position, p.velocity, p.angular_velocity, p.force, sim.pairs().active_count()};
+  return {p.id, p.position, p.velocity, p.angular_velocity, p.force, sim.pairs().active_count(), sim.pairs().thread_rows};
 }
 
 std::size_t differing_spheres(const State& a, const State& b) {
@@ -108,6 +110,14 @@ TEST_CASE("a wet periodic packing evolves bit for bit the same with 1, 2 and 3 t
   const State three = run_with(3, kSteps);
   REQUIRE(three.id == one.id);
   CHECK(differing_spheres(one, three) == 0);
+  // Shares of very unequal size (RunOptions::thread_split): the same numbers.
+  const State uneven_two = run_with(2, kSteps, "", {0.2}), uneven_three = run_with(3, kSteps, "", {0.55, 0.65});
+  REQUIRE(uneven_two.shares.size() == 3);
+  REQUIRE(uneven_three.shares.size() == 4);
+  CHECK(uneven_two.shares[1] < two.shares[1] / 2);                     // 15 of 77 blocks instead of 39
+  CHECK(uneven_three.shares[2] - uneven_three.shares[1] < three.shares[1] / 2);  // 8 blocks instead of 26
+  CHECK(differing_spheres(one, uneven_two) == 0);
+  CHECK(differing_spheres(one, uneven_three) == 0);
 }
 
 // The block kernels (geometry, friction, the integrator) compiled for AVX2 and AVX-512 must give
