@@ -292,9 +292,10 @@ def main():
                           "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one, which every pass pays for; the capillary law adds an exponential per step for each bridge "
-                      "across a gap (std::exp is about 9 % of the wet step in perf; a vectorised exponential would not round "
-                      "as std::exp does, so it would change the results), and the dry step got faster than the wet one.")
+                      "dry one, which every pass pays for (geometry, damping, assembly: about 150 us of the step); the "
+                      "capillary law adds about 125 us (an exponential per step for each of the ~13 000 bridges across a gap, "
+                      "now in a loop of independent calls: docs/performance.md, sixth round), the neighbour check and its "
+                      "rebuilds about 20 us more than dry (the wet packing closes up: 6 builds against 1).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
                       "beyond, the random reads of particle j's rows miss the caches and the TLB (4 kB pages). Running the "
