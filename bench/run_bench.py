@@ -8,7 +8,7 @@ Runs, in each repetition and within the same minute: granframe dry (1 and 2 thre
 wet (capillary/richefeu + liquid/homogeneous, 1 and 2 threads), LAMMPS pair granular (1 and 2
 MPI ranks); the one-core runs of both codes pinned, once on each of the first two cores (they
 need not be equally fast). --scaling adds periodic tilings of the packing, 8000 k^3 spheres for
-k = 1..max-k, pinned to the faster core.
+k = 1..max-k, once on each core (the faster kept).
 Timing only: nothing here is a test. Run it on a quiet machine.
 """
 import argparse, os, platform, re, shutil, statistics, subprocess, sys, tempfile, time
@@ -187,7 +187,7 @@ def main():
     r_l1, r_s, r_sw, r_w = worst(r_l1c, max), worst(r_sc, min), worst(r_swc, min), worst(r_wc, max)
     r_l2 = per_rep(gf_key("dry", 2, None), lmp_key(2, None))
     r_w2 = per_rep(gf_key("wet", 2, None), gf_key("dry", 2, None))
-    fast = min(cores, key=lambda c: m[gf_key("dry", 1, c)][0])  # the scaling runs are pinned there
+    fast = min(cores, key=lambda c: m[gf_key("dry", 1, c)][0])  # the faster core (dry, one thread)
     l1 = m[lmp_key(1, fast)][0]
     scaling = []
     if args.scaling:
@@ -196,7 +196,9 @@ def main():
             n, nlo, nhi = tile_packing(os.path.join(work, "packing8000.txt"), pk, k)
             steps = max(20, int(args.steps * 8000 / n))
             sc = granframe_scene(work, pk, nlo, nhi, steps)
-            t, r, nb, _ = run_granframe(exe, sc, 1, work, fast)
+            # On each core, the faster kept: one run per N is exposed to a slow spell of the core.
+            runs = [run_granframe(exe, sc, 1, work, c) for c in cores]
+            t, r, nb, _ = min(runs, key=lambda x: x[0])
             scaling.append((n, steps, t, r, nb))
             os.remove(pk)
             print(f"bench: N = {n}: {t:.3g} s per particle-step, peak RSS {r} kB ({time.time() - t_start:.0f} s)", flush=True)
@@ -323,7 +325,7 @@ def main():
     if scaling:
         lines += ["", "## N-scaling (dry, 1 thread)", "",
                   "Periodic k x k x k tilings of the packing (same density, same contacts per particle); steps = "
-                  f"max(20, {args.steps} x 8000 / N); pinned to core {fast}, the faster one above.", "",
+                  f"max(20, {args.steps} x 8000 / N); one run pinned on each core, the faster kept.", "",
                   "| N | steps | s per particle-step | vs N = 8000 | peak RSS (kB) | RSS per particle (B) | candidate pairs per particle |",
                   "|---|---|---|---|---|---|---|"]
         t0 = scaling[0][2]
