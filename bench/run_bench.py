@@ -285,7 +285,10 @@ def main():
                           "speed-ups of 1.6-1.7 and of 1.1-1.3 for the same binary within the same quarter hour, "
                           "docs/performance.md): the profile below, 2 threads, shows where. MPI ranks (LAMMPS) share no "
                           "lines; granframe's threads still share the ghost and hand-over buffers and the per-sphere "
-                          "arrays of laws (friction's contact count).")
+                          "arrays of laws (friction's contact count). And the two cores need not be equally fast (the "
+                          "one-core runs above, per core): with equal shares the slower core sets the pace, which "
+                          "bounds the speed-up against the faster core's one-thread run; moving the share boundaries "
+                          "to even out the threads' geometry times did not help (docs/performance.md, sixth round).")
         else:
             limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
                           "thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
