@@ -21,41 +21,19 @@ int ContactTable::find_state(const std::string& name) const {
 }
 
 void ContactTable::resize(std::size_t n) {
+  auto each_column = [this](auto&& f) {  // the state columns apart: they grow with their initial value
+    f(key_i), f(key_j), f(i), f(j), f(shift), f(gap), f(reduced_mass), f(normal), f(relative_velocity);
+    f(fn_contact), f(fn_cohesion), f(ft), f(active), f(was_active);
+  };
   // A table that grows by a few rows at a rebuild (a packing closing up) would otherwise move
   // every column to memory the system has yet to map, page by page (~10 us a page on the
   // machine of docs/performance.md): room for an eighth more is reserved, untouched until used.
   if (n > i.capacity()) {
     const std::size_t room = n + n / 8 + 64;
-    key_i.reserve(room);
-    key_j.reserve(room);
-    i.reserve(room);
-    j.reserve(room);
-    shift.reserve(room);
-    gap.reserve(room);
-    reduced_mass.reserve(room);
-    normal.reserve(room);
-    relative_velocity.reserve(room);
-    fn_contact.reserve(room);
-    fn_cohesion.reserve(room);
-    ft.reserve(room);
-    active.reserve(room);
-    was_active.reserve(room);
+    each_column([room](auto& column) { column.reserve(room); });
     for (auto& s : state_) s.values.reserve(room);
   }
-  key_i.resize(n);
-  key_j.resize(n);
-  i.resize(n);
-  j.resize(n);
-  shift.resize(n);
-  gap.resize(n);
-  reduced_mass.resize(n);
-  normal.resize(n);
-  relative_velocity.resize(n);
-  fn_contact.resize(n);
-  fn_cohesion.resize(n);
-  ft.resize(n);
-  active.resize(n);
-  was_active.resize(n);
+  each_column([n](auto& column) { column.resize(n); });
   for (auto& s : state_) s.values.resize(n, s.initial);
 }
 

@@ -108,16 +108,17 @@ namespace {
 
 // Star: B (r 0.5 mm) bridged to A1 (0.4 mm, on -x), A2 (0.6 mm, on +y) and C (0.3 mm, on +x);
 // C leaves along +x at 0.05 m/s and later meets D (0.5 mm, dry); G runs into H, both dry.
-// All spheres are fixed: geometry is imposed, only the liquid moves.
-std::unique_ptr<testing::TestSim> star(const std::string& liquid_options) {
+// All spheres are fixed: geometry is imposed, only the liquid moves. Ids follow the listing:
+// B, A1, A2, C, D, G, H; with b_after_a, A1, A2, B, C, D, G, H.
+std::unique_ptr<testing::TestSim> star(const std::string& liquid_options, bool b_after_a = false) {
+  const std::string b = "  - add: {position: [0, 0, 0], radius: 0.0005, fixed: true}\n";
+  const std::string a = "  - add: {position: [-0.0009, 0, 0], radius: 0.0004, fixed: true}\n"
+                        "  - add: {position: [0, 0.0011, 0], radius: 0.0006, fixed: true}\n";
   return testing::make_sim(fmt::format(R"(
 granframe: 1
 materials: {{glass: {{density: 2700}}}}
 particles:
-  - add: {{position: [0, 0, 0], radius: 0.0005, fixed: true}}
-  - add: {{position: [-0.0009, 0, 0], radius: 0.0004, fixed: true}}
-  - add: {{position: [0, 0.0011, 0], radius: 0.0006, fixed: true}}
-  - add: {{position: [0.0008, 0, 0], radius: 0.0003, velocity: [0.05, 0, 0], fixed: true}}
+{first}  - add: {{position: [0.0008, 0, 0], radius: 0.0003, velocity: [0.05, 0, 0], fixed: true}}
   - add: {{position: [0.00175, 0, 0], radius: 0.0005, fixed: true}}
   - add: {{position: [0, -0.004, 0], radius: 0.0005, velocity: [0.05, 0, 0], fixed: true}}
   - add: {{position: [0.00112, -0.004, 0], radius: 0.0005, fixed: true}}
@@ -127,7 +128,7 @@ interactions:
   - {{type: capillary/richefeu, kappa: 0.4}}
 liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12{opts}}}
 run: {{steps: 1}}
-)", fmt::arg("opts", liquid_options)));
+)", fmt::arg("opts", liquid_options), fmt::arg("first", b_after_a ? a + b : b + a)));
 }
 
 struct StarOutcome {
@@ -194,21 +195,7 @@ TEST_CASE("a ruptured bridge's liquid goes to its spheres and on to their remain
 // (keys are ordered by id), so its share must reach rows from either side.
 TEST_CASE("a ruptured bridge's liquid reaches the remaining bridges that name the sphere as j", "[laws][liquid]") {
   const double V = 1e-12, rb = 0.5, rc = 0.3;
-  auto t = testing::make_sim(R"(
-granframe: 1
-materials: {glass: {density: 2700}}
-particles:
-  - add: {position: [-0.0009, 0, 0], radius: 0.0004, fixed: true}
-  - add: {position: [0, 0.0011, 0], radius: 0.0006, fixed: true}
-  - add: {position: [0, 0, 0], radius: 0.0005, fixed: true}
-  - add: {position: [0.0008, 0, 0], radius: 0.0003, velocity: [0.05, 0, 0], fixed: true}
-integrator: {type: velocity_verlet, dt: 1.0e-6}
-interactions:
-  - {type: elastic/linear, kn: 1000}
-  - {type: capillary/richefeu, kappa: 0.4}
-liquid: {type: liquid/homogeneous, bridge_volume: 1.0e-12}
-run: {steps: 1}
-)");
+  auto t = star("", true);
   auto& sim = **t;
   REQUIRE(liquid_series(sim).at("n_bridges") == 3);  // A1-B, A2-B, B-C
   for (int s = 0; s < 2500; ++s) sim.step();
