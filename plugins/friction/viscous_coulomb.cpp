@@ -102,9 +102,9 @@ class ViscousCoulomb final : public Interaction {
     // Counted once per step number, at its first pass over the pair table. The initial force
     // evaluation at build and the first step share step 0, so the first step reuses the count of
     // the initial evaluation (the tests' start-up transients are calibrated on it); the list of
-    // overlapping rows is only used in the pass that made it, never a stale one.
+    // overlapping rows is only used in the pass that brought it up to date, never a stale one.
     bool listed = false;
-    if (limited_ && !b.walls && counted_step_ != ctx.step) {
+    if (!b.walls && counted_step_ != ctx.step && (limited_ || lists(ctx))) {
       listed = count_contacts(ctx);
       counted_step_ = ctx.step;
     }
@@ -137,8 +137,9 @@ class ViscousCoulomb final : public Interaction {
       // cap = inf or NaN, which simd::min(viscous, cap) ignores, as the branch on inverse_mass > 0
       // did. Per block of rows (simd.hpp): the rows are gathered into local arrays, the law's
       // square root and three divisions run vectorised over the block, the results are stored.
-      // `list`: the overlapping rows that count_contacts listed in this pass (one thread; the
-      // others' mobilisation is already 0); without it, every row of the table.
+      // `list`: the rows in overlap that count_contacts keeps (one thread; the others'
+      // mobilisation is already 0), and those that left overlap since the list was last
+      // compacted (they get 0 like any row out of contact); without it, every row of the table.
       // Over the table's rows each thread takes the kernel's share (ContactTable::thread_rows).
       static const std::vector<std::size_t> list_positions;  // a list is split statically
       auto slide_rows = [&]<bool Limited>(std::size_t first, std::size_t last, const std::uint32_t* list) {
@@ -156,7 +157,7 @@ class ViscousCoulomb final : public Interaction {
             }
             fn[k] = fn_contact[c];
             inverse_mass[k] = Limited ? compliance[ti[c]] + compliance[tj[c]] : 0.0;
-            in_contact[k] = list || gap[c] < 0.0 ? 1.0 : 0.0;
+            in_contact[k] = gap[c] < 0.0 ? 1.0 : 0.0;  // a listed row may have left overlap
           }
           for (std::size_t k = 0; k < m; ++k) {
             const Sliding r = slide<Limited>(n[0][k], n[1][k], n[2][k], v[0][k], v[1][k], v[2][k], fn[k],
@@ -174,7 +175,9 @@ class ViscousCoulomb final : public Interaction {
           }
         });
       };
-      if (listed && b.begin == 0 && b.end == t.size()) slide_rows.template operator()<true>(0, n_overlapping_, overlapping_.data());
+      const bool whole = listed && b.begin == 0 && b.end == t.size();
+      if (whole && limited) slide_rows.template operator()<true>(0, listed_.size(), listed_.data());
+      else if (whole) slide_rows.template operator()<false>(0, listed_.size(), listed_.data());
       else if (limited) slide_rows.template operator()<true>(b.begin, b.end, nullptr);
       else slide_rows.template operator()<false>(b.begin, b.end, nullptr);
       return;
@@ -248,12 +251,35 @@ class ViscousCoulomb final : public Interaction {
     return applies(ctx, b, c);
   }
 
+  // Whether the friction loop runs over a list of the rows in overlap: one thread and no
+  // material filter (several threads follow the kernel's row shares over every row instead).
+  bool lists(const Context& ctx) const {
+    return material_filter.empty() && (ctx.pairs.size() <= 4096 || omp_get_max_threads() == 1);
+  }
+
+  // Per table and row: in frictional overlap at the last count; in the pair table's list.
+  static constexpr std::uint8_t kOverlap = 1, kListed = 2;
+  struct Overlaps {
+    std::uint64_t generation = 0;
+    std::size_t rows = 0;
+    bool valid = false;
+    std::vector<std::uint8_t> in;
+    bool current(const ContactTable& t) const { return valid && generation == t.generation() && rows == t.size(); }
+  };
+
+  bool frictional_overlap(const Context& ctx, const ContactBatch& b, std::size_t c) const {
+    return b.table.gap[c] < 0.0 && frictional(ctx, b, c);
+  }
+
   // Per sphere: its number of frictional contacts this step (both tables) times the tangential
   // velocity change of its surface per unit impulse, 1/m + R^2/I (translation + rotation; the
   // branch is taken as R, within |gap|/2R of the mid-overlap point); 0 if its motion is imposed.
-  // Returns whether it also listed the overlapping rows of the pair table (one thread only).
+  // The counts are kept from step to step: between neighbour builds only the rows whose overlap
+  // began or ended change them, a few per step in a dense packing, where counting every row
+  // again was a pass of random increments over the table (docs/performance.md, seventh round).
+  // Integer counts: the same compliances as a recount, for any thread count.
+  // Returns whether the list of the pair table's rows in overlap is up to date (lists()).
   bool count_contacts(Context& ctx) {
-    bool listed = false;
     const auto& p = ctx.particles;
     const std::size_t np = p.size();
     if (unit_compliance_.size() != np) {  // 1/m + R^2/I, constant per sphere
@@ -261,83 +287,148 @@ class ViscousCoulomb final : public Interaction {
       for (std::size_t i = 0; i < np; ++i)
         unit_compliance_[i] = 1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i];
     }
-    // Counted in parallel without atomics: each thread counts its share of the contacts into its
-    // own array, and the per-sphere sums of those integers do not depend on the thread count.
-    const std::size_t pair_count = ctx.pairs.size() + (acts_on_walls ? ctx.wall_contacts.size() : 0);
-    const int threads = pair_count > 4096 ? omp_get_max_threads() : 1;
-    contacts_.resize(static_cast<std::size_t>(threads) * np);  // zeroed by the threads that fill them
-    auto count = [&](ContactTable& t, bool walls, int* n_contacts) {
-      if (walls && !acts_on_walls) return;
-      ContactBatch b{t, 0, t.size(), walls};
-      const double* gap = t.gap.data();
-      const Index* ti = t.i.data();
-      const Index* tj = t.j.data();
-      const bool every_contact = material_filter.empty() && !walls;
-      const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(t.size());
-      if (every_contact && threads == 1) {
-        // One thread: the same count, and the list of the overlapping rows for compute() (the
-        // mobilisation of the others is 0), so that it skips the third of a dense packing's
-        // candidates that are out of contact without a branch per row.
-        if (overlapping_.size() < t.size()) overlapping_.resize(t.size());
-        std::uint32_t* list = overlapping_.data();
-        double* mobilisation = t.state(pair_slot_).data();
-        std::size_t k = 0;
-        for (std::ptrdiff_t c = 0; c < n; ++c) {
-          const int in_contact = gap[c] < 0.0;
-          n_contacts[ti[c]] += in_contact;
-          n_contacts[tj[c]] += in_contact;
-          mobilisation[c] = 0.0;
-          list[k] = static_cast<std::uint32_t>(c);
-          k += in_contact;
-        }
-        n_overlapping_ = k;
-        listed = true;
-        return;
-      }
-      if (every_contact) {
-        // Branch-free: whether a candidate overlaps is a coin toss the predictor loses ~30 % of
-        // the time in a dense packing (measured: this loop was 8 % of the dry step with the branch).
-#pragma omp for schedule(static)
-        for (std::ptrdiff_t c = 0; c < n; ++c) {
-          const int in_contact = gap[c] < 0.0;
-          n_contacts[ti[c]] += in_contact;
-          n_contacts[tj[c]] += in_contact;
-        }
-        return;
-      }
-#pragma omp for schedule(static)
-      for (std::ptrdiff_t c = 0; c < n; ++c) {
-        if (gap[c] >= 0.0 || !frictional(ctx, b, c)) continue;
-        ++n_contacts[ti[c]];
-        if (!walls) ++n_contacts[tj[c]];
-      }
-    };
-    shared_compliance_.resize(np);
-    const std::ptrdiff_t n_spheres = static_cast<std::ptrdiff_t>(np);
-#pragma omp parallel num_threads(threads)
-    {
-      for (int k = omp_get_thread_num(); k < threads; k += omp_get_num_threads())
-        std::fill(contacts_.begin() + static_cast<std::ptrdiff_t>(k * np), contacts_.begin() + static_cast<std::ptrdiff_t>((k + 1) * np), 0);
-      int* mine = contacts_.data() + static_cast<std::size_t>(omp_get_thread_num()) * np;
-      count(ctx.pairs, false, mine);
-      count(ctx.wall_contacts, true, mine);
-#pragma omp for schedule(static)
-      for (std::ptrdiff_t i = 0; i < n_spheres; ++i) {
-        int z = 0;
-        for (int k = 0; k < threads; ++k) z += contacts_[static_cast<std::size_t>(k) * np + i];
-        shared_compliance_[i] = p.is_fixed(static_cast<Index>(i)) || z == 0 ? 0.0 : z * unit_compliance_[i];
-      }
+    const bool walls = acts_on_walls;
+    const bool list = lists(ctx);
+    if (z_.size() != np || !pairs_.current(ctx.pairs) || (walls && !walls_.current(ctx.wall_contacts)) || list != list_kept_)
+      recount(ctx, list);
+    else
+      update(ctx, list);
+    if (limited_) {
+      shared_compliance_.resize(np);
+      const int* __restrict z = z_.data();
+      const std::uint8_t* __restrict flags = p.flags.data();
+      const double* __restrict unit = unit_compliance_.data();
+      double* __restrict compliance = shared_compliance_.data();
+      const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(np);
+#pragma omp parallel for schedule(static) if (!list && n > 4096)
+      for (std::ptrdiff_t i = 0; i < n; ++i)
+        compliance[i] = (flags[i] & kFixed) || z[i] == 0 ? 0.0 : z[i] * unit[i];
     }
-    return listed;
+    return list;
+  }
+
+  // Every row counted again: at the first step and whenever a table's rows changed.
+  void recount(Context& ctx, bool list) {
+    z_.assign(ctx.particles.size(), 0);
+    auto count = [&](ContactTable& t, bool walls, Overlaps& o) {
+      ContactBatch b{t, 0, t.size(), walls};
+      o.in.resize(t.size());
+      for (std::size_t c = 0; c < t.size(); ++c) {
+        const bool in = frictional_overlap(ctx, b, c);
+        o.in[c] = in ? kOverlap : 0;
+        z_[t.i[c]] += in;
+        if (!walls) z_[t.j[c]] += in;
+      }
+      o.generation = t.generation();
+      o.rows = t.size();
+      o.valid = true;
+    };
+    count(ctx.pairs, false, pairs_);
+    if (acts_on_walls) count(ctx.wall_contacts, true, walls_);
+    list_kept_ = list;
+    if (list) {
+      // Rows out of overlap are not visited by the listed loop: their mobilisation is set here,
+      // and again for each row when its overlap ends.
+      auto mobilisation = ctx.pairs.state(pair_slot_);
+      std::fill(mobilisation.begin(), mobilisation.end(), 0.0);
+      compact_list();
+    }
+  }
+
+  void compact_list() {
+    std::uint8_t* in = pairs_.in.data();
+    listed_.resize(pairs_.in.size());
+    std::size_t k = 0;
+    for (std::size_t c = 0; c < pairs_.in.size(); ++c) {
+      const std::uint8_t overlap = in[c] & kOverlap;
+      in[c] = overlap ? kOverlap | kListed : 0;
+      listed_[k] = static_cast<std::uint32_t>(c);
+      k += overlap;
+    }
+    listed_.resize(k);
+    left_listed_ = 0;
+  }
+
+  // The rows whose overlap began or ended since the last count: found by blocks of rows (a
+  // block without a change costs a vectorised comparison), applied to the counts in row order.
+  void update(Context& ctx, bool list) {
+    // One list per thread of the scan: as many as the row shares if they are more (a test may
+    // split the rows into more shares than there are threads, RunOptions::thread_split).
+    const std::size_t threads = std::max<std::size_t>(omp_get_max_threads(), ctx.pairs.thread_rows.size());
+    if (changed_.size() < threads) changed_.resize(threads);
+    for (auto& c : changed_) c.clear();
+    auto scan = [&](ContactTable& t, bool walls, Overlaps& o, std::size_t first, std::size_t last) {
+      std::vector<std::uint32_t>& changed = changed_[omp_get_thread_num()];
+      std::uint8_t* __restrict in = o.in.data();
+      const double* __restrict gap = t.gap.data();
+      if (walls || !material_filter.empty()) {
+        ContactBatch b{t, 0, t.size(), walls};
+        for (std::size_t c = first; c < last; ++c)
+          if (frictional_overlap(ctx, b, c) != bool(in[c] & kOverlap)) {
+            in[c] ^= kOverlap;
+            changed.push_back(static_cast<std::uint32_t>(c));
+          }
+        return;
+      }
+      // At the widest vector level: compiled as the plugin is (x86-64 baseline), the comparison
+      // of doubles into bytes stays scalar.
+      simd::run(simd::level(), [&] {
+        constexpr std::size_t kScan = 256;
+        for (std::size_t b = first; b < last; b += kScan) {
+          const std::size_t e = std::min(last, b + kScan);
+          unsigned differ = 0;
+          for (std::size_t c = b; c < e; ++c) differ |= unsigned(gap[c] < 0.0) ^ (in[c] & kOverlap);
+          if (!differ) continue;
+          for (std::size_t c = b; c < e; ++c)
+            if (unsigned(gap[c] < 0.0) != (in[c] & kOverlap)) {
+              in[c] ^= kOverlap;
+              changed.push_back(static_cast<std::uint32_t>(c));
+            }
+        }
+      });
+    };
+    ContactTable& t = ctx.pairs;
+    simd::for_ranges(0, t.size(), list ? t.size() : 4096, t.thread_rows,
+                     [&](std::size_t first, std::size_t last) { scan(t, false, pairs_, first, last); });
+    auto mobilisation = t.state(pair_slot_);
+    // The threads' lists hold ascending parts of the table, in thread order.
+    for (const auto& changed : changed_)
+      for (const std::uint32_t c : changed) {
+        std::uint8_t& in = pairs_.in[c];
+        const int d = in & kOverlap ? 1 : -1;
+        z_[t.i[c]] += d;
+        z_[t.j[c]] += d;
+        if (!list) continue;
+        if (d < 0) {  // stays listed, computed as out of contact, until the list is compacted
+          mobilisation[c] = 0.0;
+          ++left_listed_;
+        } else if (in & kListed) {  // back in overlap before the list was compacted
+          --left_listed_;
+        } else {
+          in |= kListed;
+          listed_.push_back(c);
+        }
+      }
+    if (list && left_listed_ > listed_.size() / 16 + 64) compact_list();
+    if (!acts_on_walls) return;
+    auto& w = ctx.wall_contacts;
+    changed_[0].clear();  // the serial scan writes thread 0's list
+    scan(w, true, walls_, 0, w.size());
+    for (const std::uint32_t c : changed_[0]) z_[w.i[c]] += walls_.in[c] & kOverlap ? 1 : -1;
   }
 
   double gamma_t_ = 0, mu_ = 0;
   bool limited_ = true;
   int pair_slot_ = -1, wall_slot_ = -1;
-  std::vector<int> contacts_;
-  std::vector<std::uint32_t> overlapping_;  // rows of the pair table in overlap (one thread only)
-  std::size_t n_overlapping_ = 0;
   std::int64_t counted_step_ = -1;
+  Overlaps pairs_, walls_;
+  std::vector<int> z_;  // frictional contacts per sphere, both tables
+  std::vector<std::vector<std::uint32_t>> changed_;  // per thread: rows whose overlap began or ended
+  // The pair table's rows in overlap (lists()): those that left it stay until the list is
+  // compacted, computed as any row out of contact.
+  std::vector<std::uint32_t> listed_;
+  std::size_t left_listed_ = 0;
+  bool list_kept_ = false;
   std::vector<double> shared_compliance_;  // z (1/m + R^2/I) per sphere, 1/kg (count_contacts)
   std::vector<double> unit_compliance_;    // 1/m + R^2/I per sphere, 1/kg
 };

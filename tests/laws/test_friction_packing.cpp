@@ -7,7 +7,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
+#include <tuple>
 
 using namespace granframe;
 
@@ -101,4 +103,109 @@ TEST_CASE("in a wet packing the explicit viscous friction chatters; the limited 
   INFO("limited, predicted: reversing " << predicted.fraction << ", median mobilisation " << predicted.median_mobilisation);
   CHECK(predicted.fraction < 1e-3);
   CHECK(predicted.median_mobilisation < 0.5);
+}
+
+namespace {
+
+// A granular gas of the paper's mix squeezed by the wall_box servo at 2 kPa against frictional
+// walls: contacts are made and broken at most steps, and the neighbour lists are rebuilt.
+std::string squeezed_gas(int count, double box) {
+  return fmt::format(R"(
+granframe: 1
+seed: 4
+materials: {{glass: {{density: 2700}}}}
+particles:
+  - generate: random
+    count: {count}
+    diameters: [1.0e-3, 1.5e-3, 2.0e-3]
+    material: glass
+    region: {{box: [[0, 0, 0], [{box}, {box}, {box}]]}}
+domain: {{box: [[0, 0, 0], [{box}, {box}, {box}]]}}
+neighbour: {{skin: 3.0e-4}}
+integrator: {{type: velocity_verlet, dt: 1.0e-6}}
+interactions:
+  - {{type: elastic/linear, kn: 1000}}
+  - {{type: damping/normal_viscous, alpha_n: 0.8}}
+  - {{type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4}}
+boundaries:
+  - {{type: boundary/wall_box, pressure: 2000, friction: 0.3, max_speed: 1.0}}
+run: {{steps: 1}}
+)", fmt::arg("count", count), fmt::arg("box", box));
+}
+
+struct CountCheck {
+  std::size_t rows = 0, capped = 0, wrong_force = 0, wrong_mobilisation = 0;
+};
+
+// The law of docs/laws.md evaluated from the tables' columns, with each sphere's frictional
+// contacts z counted here from the gaps of this step (both tables): what the plugin's counts,
+// kept from step to step, must give.
+void check_against_recount(Simulation& sim, CountCheck& out) {
+  const auto& p = sim.particles();
+  const double gamma_t = 1.0, mu = 0.4, dt = 1e-6;
+  std::vector<int> z(p.size(), 0);
+  for (const ContactTable* t : {&sim.pairs(), &sim.wall_contacts()})
+    for (std::size_t c = 0; c < t->size(); ++c)
+      if (t->gap[c] < 0) {
+        ++z[t->i[c]];
+        if (!t->walls()) ++z[t->j[c]];
+      }
+  auto compliance = [&](Index i) { return z[i] * (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]); };
+  for (ContactTable* t : {&sim.pairs(), &sim.wall_contacts()}) {
+    const auto mobilisation = t->state(t->find_state("friction_mobilisation"));
+    for (std::size_t c = 0; c < t->size(); ++c) {
+      ++out.rows;
+      Vec3 expected = Vec3::Zero();
+      double mob = 0;
+      if (t->gap[c] < 0) {
+        const Vec3 n = t->normal[c], v = t->relative_velocity[c];
+        const Vec3 vt = v - v.dot(n) * n;
+        const double speed = vt.norm();
+        const double coulomb = mu * std::max(0.0, t->fn_contact[c]);
+        const double viscous = gamma_t * speed;
+        const double inverse_mass = compliance(t->i[c]) + (t->walls() ? 0.0 : compliance(t->j[c]));
+        const double capped = std::min(viscous, speed / (dt * inverse_mass));
+        mob = coulomb > 0 ? viscous / coulomb : (speed > 0 ? 1e30 : 0.0);
+        if (speed > 0) expected = std::min(capped, coulomb) / speed * vt;
+        if (capped < viscous && capped < coulomb) ++out.capped;  // z decides this row's force
+      }
+      if ((t->ft[c] - expected).norm() > 1e-12 * expected.norm()) ++out.wrong_force;
+      if (std::abs(mobilisation[c] - mob) > 1e-12 * std::abs(mob)) ++out.wrong_mobilisation;
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("the limited friction's contact counts, kept from step to step, agree with a recount at every step",
+          "[laws][friction][counts]") {
+  // One thread: the friction loop runs over a kept list of the rows in overlap (rows that left
+  // it stay listed until compacted); two threads on a table of more than 4096 rows: every row,
+  // the counts' changes found by both threads. Each as contacts are made, broken and made again.
+  for (const auto& [count, box, threads] : {std::tuple{500, 0.016, 1}, std::tuple{2400, 0.025, 2}}) {
+    RunOptions options;
+    options.threads = threads;
+    auto t = testing::make_sim(squeezed_gas(count, box), {}, options);
+    auto& sim = **t;
+    CountCheck check;
+    std::size_t made = 0, broken = 0;
+    const std::uint64_t first_generation = sim.pairs().generation();
+    sim.step();  // the first step reuses the count of the initial force evaluation (same step number)
+    for (int s = 0; s < 4000; ++s) {
+      sim.step();
+      made += sim.pairs().made.size();
+      broken += sim.pairs().broken.size();
+      if (s % 4 == 0) check_against_recount(sim, check);
+    }
+    INFO(count << " spheres, " << threads << " threads: " << check.rows << " rows checked, " << check.capped
+               << " with the force capped by the counts, " << made << " contacts made, " << broken << " broken, "
+               << sim.pairs().size() << " rows at the end");
+    CHECK(sim.pairs().generation() != first_generation);  // the neighbour lists were rebuilt
+    CHECK(made > 200);
+    CHECK(broken > 100);
+    CHECK(check.capped > 10000);
+    if (threads == 2) CHECK(sim.pairs().size() > 4096);
+    CHECK(check.wrong_force == 0);
+    CHECK(check.wrong_mobilisation == 0);
+  }
 }
