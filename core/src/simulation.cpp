@@ -75,6 +75,26 @@ inline PairLoad pair_load(const PairForceColumns& t, std::size_t c) {
           n[1] * s[2] - n[2] * s[1], n[2] * s[0] - n[0] * s[2], n[0] * s[1] - n[1] * s[0]};
 }
 
+// Software prefetch of the spheres j that the pair loops read (or add to) at random, some rows
+// ahead, once those per-sphere arrays outgrow the core's L2: then each j is a miss to L3 or DRAM,
+// and a tight loop has too few of them in flight. Measured (docs/performance.md, seventh round):
+// at 216 000 spheres the geometry 17.5 -> 14.2 ms and the scatter 10.5 -> 6.4 ms per step; at
+// 8000 spheres, whose arrays fit, the geometry's prefetches cost 3-7 %, so they are off there.
+constexpr std::size_t kPrefetchRows = 32;
+std::size_t l2_bytes() {
+  static const std::size_t size = [] {
+    const long s = sysconf(_SC_LEVEL2_CACHE_SIZE);
+    return s > 0 ? static_cast<std::size_t>(s) : std::size_t{1} << 20;
+  }();
+  return size;
+}
+// Prefetch distance (rows) for a loop whose random reads of sphere j touch `bytes_per_sphere`;
+// `forced`: RunOptions::prefetch.
+std::size_t prefetch_rows(int forced, std::size_t spheres, std::size_t bytes_per_sphere) {
+  if (forced >= 0) return forced ? kPrefetchRows : 0;
+  return spheres * bytes_per_sphere > l2_bytes() ? kPrefetchRows : 0;
+}
+
 // One pair row's geometry from the separation d = x_j - x_i (image shift included), the radii,
 // dv = v_j - v_i and both spins: the gap, the unit normal n = d/|d| and the relative velocity
 // of j's surface at the contact point, v_j + w_j x b_j - v_i - w_i x b_i with
@@ -420,13 +440,28 @@ void Simulation::compute_geometry(ContactTable& t) {
       std::uint32_t at, end;
       const double* copy;  // 9 per ghost record: x, v, w
     };
-    auto block = [=](std::size_t b, std::size_t e, GhostCursor* ghost) {
+    // Rows ahead whose sphere j is prefetched: position, velocity, spin, radius (80 B a sphere).
+    const std::size_t ahead = prefetch_rows(options_.prefetch, p.size(), 80);
+    // [own_begin, own_end): the spheres of the block's share, the only ones prefetched (another
+    // share's sphere comes from its ghost record; touching its lines would pull them over).
+    // A template parameter: the test in the staging loop, even never taken, slowed it by 6 %.
+    auto block = [=]<bool Prefetch>(std::size_t b, std::size_t e, GhostCursor* ghost, std::size_t own_begin,
+                                    std::size_t own_end) {
       constexpr std::size_t B = simd::kBlock;
       // d = x_j - x_i (+ image shift), dv = v_j - v_i, and both spheres' radii and spins
       double d[3][B], dv[3][B], wi[3][B], wj[3][B], ri[B], rj[B];
       const std::size_t m = e - b;
       for (std::size_t k = 0; k < m; ++k) {
         const std::size_t c = b + k, i = ti[c], j = tj[c];
+        if (Prefetch && c + ahead < n) {
+          const std::size_t later = tj[c + ahead];
+          if (later - own_begin < own_end - own_begin) {
+            __builtin_prefetch(x + 3 * later);
+            __builtin_prefetch(v + 3 * later);
+            __builtin_prefetch(w + 3 * later);
+            __builtin_prefetch(radius + later);
+          }
+        }
         const double *xj = x + 3 * j, *vj = v + 3 * j, *wsj = w + 3 * j;
         if (ghost && ghost->at < ghost->end && ghost->row[ghost->at] == c) {
           xj = ghost->copy + 9 * ghost->ghost[ghost->at++];
@@ -458,7 +493,11 @@ void Simulation::compute_geometry(ContactTable& t) {
     };
     const int shares = static_cast<int>(share_sphere_.size()) - 1;
     if (shares <= 1 || planned_generation_ != t.generation()) {
-      simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) { block(b, e, nullptr); });
+      const std::size_t spheres = p.size();
+      simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) {
+        if (ahead) block.template operator()<true>(b, e, nullptr, 0, spheres);
+        else block.template operator()<false>(b, e, nullptr, 0, spheres);
+      });
       return;
     }
     // Several shares: each thread first copies the position, velocity and spin of its spheres
@@ -486,7 +525,11 @@ void Simulation::compute_geometry(ContactTable& t) {
         GhostCursor cursor{handover_row_.data(), ghost_of_handover_.data(), handover_start_[k], handover_start_[k + 1], copy};
         for (std::size_t b = share_row_[k]; b < share_row_[k + 1]; b += simd::kBlock) {
           const std::size_t e = std::min(share_row_[k + 1], b + simd::kBlock);
-          simd::run(level, [&] { block(b, e, &cursor); });
+          const std::size_t own_begin = share_sphere_[k], own_end = share_sphere_[k + 1];
+          simd::run(level, [&] {
+            if (ahead) block.template operator()<true>(b, e, &cursor, own_begin, own_end);
+            else block.template operator()<false>(b, e, &cursor, own_begin, own_end);
+          });
         }
       }
     }
@@ -642,10 +685,10 @@ void pack_handover(int share, const Handover& h, const PairForceColumns& cols, c
   }
 }
 
-template <bool Foreign>
+template <bool Foreign, bool Prefetch>
 void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const Index* __restrict ti, const Index* __restrict tj,
                    const double* __restrict radius, const Handover& h, double* __restrict sum, double* __restrict pf,
-                   double* __restrict pt) {
+                   double* __restrict pt, std::size_t ahead) {
   const std::size_t p0 = span.sphere_begin, p1 = span.sphere_end, r0 = span.row_begin, r1 = span.row_end;
   const std::uint32_t* __restrict foreign_start = h.foreign_start;
   const std::uint32_t* __restrict foreign_row = h.foreign_row;
@@ -664,6 +707,14 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
         if (load_active[f]) add_handed_over(s, f);
   }
   for (std::size_t c = r0; c < r1; ++c) {
+    if (Prefetch && c + ahead < r1) {  // the sum a later row adds to, for writing, and its radius
+      const std::size_t later = tj[c + ahead];
+      if (!Foreign || (later >= p0 && later < p1)) {
+        __builtin_prefetch(sum + 6 * later, 1);
+        __builtin_prefetch(sum + 6 * later + 5, 1);
+        __builtin_prefetch(radius + later);
+      }
+    }
     if (!cols.active[c]) continue;  // only active contacts' forces reach the particles
     const PairLoad l = pair_load(cols, c);
     const double half_gap = 0.5 * cols.gap[c];
@@ -713,8 +764,12 @@ void Simulation::scatter_forces() {
   auto span = [&](int k) { return ShareSpan{share_sphere_[k], share_sphere_[k + 1], share_row_[k], share_row_[k + 1]}; };
   const Handover h{handover_start_.data(), handover_row_.data(),  handover_slot_.data(),  foreign_start_.data(),
                    foreign_row_.data(),    handover_load_.data(), handover_active_.data()};
+  // Rows ahead whose sphere j's sum and radius are prefetched (56 B a sphere).
+  const std::size_t ahead = prefetch_rows(options_.prefetch, p.size(), 56);
   if (shares == 1) {
-    scatter_share<false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt);
+    // A template parameter: the test in the loop, even never taken, cost 10 % of the scatter.
+    if (ahead) scatter_share<false, true>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead);
+    else scatter_share<false, false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0);
     return;
   }
   // Should the runtime give fewer threads than planned, a thread takes several shares: same sums.
@@ -727,7 +782,8 @@ void Simulation::scatter_forces() {
     for (int k = omp_get_thread_num(); k < shares; k += n) pack_handover(k, h, cols, t.j.data(), p.radius.data());
 #pragma omp barrier
     for (int k = omp_get_thread_num(); k < shares; k += n)
-      scatter_share<true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt);
+      if (ahead) scatter_share<true, true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead);
+      else scatter_share<true, false>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0);
   }
 }
 

@@ -24,6 +24,9 @@ struct RunOptions {
   // Tests and experiments: the inner boundaries of the threads' shares as fractions of the
   // spheres (one per boundary, ascending), used when the thread count matches; default equal.
   std::vector<double> thread_split;
+  // Tests and experiments: whether the pair loops prefetch sphere j's data (1), do not (0), or
+  // decide by the size of the per-sphere arrays against the L2 (-1, the default).
+  int prefetch = -1;
 };
 
 // Exit statuses of docs/interface.md.

@@ -67,10 +67,12 @@ struct State {
   std::vector<std::size_t> shares;  // the kernel's split of the pair rows (ContactTable::thread_rows)
 };
 
-State run_with(int threads, int steps, const std::string& friction_options = "", std::vector<double> split = {}) {
+State run_with(int threads, int steps, const std::string& friction_options = "", std::vector<double> split = {},
+               int prefetch = -1) {
   RunOptions options;
   options.threads = threads;
   options.thread_split = std::move(split);
+  options.prefetch = prefetch;
   auto t = testing::make_sim(packing_scene(friction_options), {}, options);
   auto& sim = **t;
   for (int s = 0; s < steps; ++s) sim.step();
@@ -118,6 +120,11 @@ TEST_CASE("a wet periodic packing evolves bit for bit the same with 1, 2 and 3 t
   CHECK(uneven_three.shares[2] - uneven_three.shares[1] < three.shares[1] / 2);  // 8 blocks instead of 26
   CHECK(differing_spheres(one, uneven_two) == 0);
   CHECK(differing_spheres(one, uneven_three) == 0);
+  // With the pair loops' prefetching on (by default only for packings whose per-sphere arrays
+  // outgrow the L2, larger than this one): the same numbers, any thread count.
+  CHECK(differing_spheres(one, run_with(1, kSteps, "", {}, 1)) == 0);
+  CHECK(differing_spheres(one, run_with(2, kSteps, "", {}, 1)) == 0);
+  CHECK(differing_spheres(one, run_with(3, kSteps, "", {0.55, 0.65}, 1)) == 0);
 }
 
 // The block kernels (geometry, friction, the integrator) compiled for AVX2 and AVX-512 must give
