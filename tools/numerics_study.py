@@ -119,7 +119,9 @@ class Run:
                     names = f["profile/names"][()]
                     names = (names.decode() if isinstance(names, bytes) else str(names)).split("\n")
                     seconds = f["profile/seconds"][()]
-                    self.compute_seconds = float(sum(s for n, s in zip(names, seconds) if "series, observers" not in n))
+                    # Output is not compute: the kernel's series/flush slot and the scenes' observers.
+                    output = ("(kernel) series", "snapshot")
+                    self.compute_seconds = float(sum(s for n, s in zip(names, seconds) if not n.startswith(output)))
         return self
 
     @property

@@ -233,7 +233,7 @@ void Simulation::make_components() {
   t_assembly_ = timers_.slot("(kernel) force assembly");
   t_events_ = timers_.slot("(kernel) contact events");
   t_reset_ = timers_.slot("(kernel) force and contact reset");
-  t_output_ = timers_.slot("(kernel) series, observers, checks, progress");
+  t_output_ = timers_.slot("(kernel) series, checks, flushes, checkpoints, progress");
   for (auto& c : owned_)
     timer_of_[c.get()] = timers_.slot(c->type() + (c->name() != c->type() ? " '" + c->name() + "'" : ""));
   for (auto& slot : observers_)
@@ -283,6 +283,12 @@ void Simulation::build() {
   }
   lightest_reduced_mass_ = lightest_pair(particles_).reduced_mass;
   last_guard_kinetic_energy_ = peak_kinetic_energy_ = kinetic_energy();
+  // The timer table times the steps only (LAMMPS's loop time likewise excludes its set-up, which
+  // computes the first forces): at 10^6 spheres the first evaluation, faulting in every contact
+  // column, took as long as ten steps and was counted as a step.
+  for (double t : timers_.seconds) setup_seconds_ += t;
+  timers_.reset();
+  timed_from_step_ = ctx_->step;
   built_ = true;
 }
 
@@ -878,8 +884,10 @@ void Simulation::step() {
   ctx_->time += ctx_->dt;
   ctx_->step += 1;
   t0 = Clock::now();
+  const double observed_before = observed_seconds_;
   after_step();
-  timers_.add(t_output_, since(t0));
+  // The observers fired in it have their own slots (fire_observer).
+  timers_.add(t_output_, since(t0) - (observed_seconds_ - observed_before));
 }
 
 // Summed per fixed chunk of spheres, then the chunks in order: the same bits for any thread
@@ -1112,8 +1120,12 @@ void Simulation::record_series() {
 
 void Simulation::fire_observer(ObserverSlot& s) {
   if (!results_) return;
+  const auto t0 = Clock::now();
   auto out = results_->observer_output(s.spec->name, ctx_->step);
   s.observer->observe(*ctx_, *out);
+  const double seconds = since(t0);
+  timers_.add(timer_of_[s.observer], seconds);
+  observed_seconds_ += seconds;
 }
 
 void Simulation::fire_observers(const std::string& at) {
@@ -1324,7 +1336,7 @@ int Simulation::run() {
     if (status == kExitInterrupted)
       results_->diagnostics("interrupted", "interrupted by a signal", ctx_->step, ctx_->time);
     h5::Group prof = results_->root().group("profile");
-    prof.set_attr("report", timers_.report(ctx_->step, particles_.owned()));
+    prof.set_attr("report", timers_.report(ctx_->step - timed_from_step_, particles_.owned()));
     std::vector<double> secs = timers_.seconds;
     prof.write("seconds", std::span<const double>(secs), {secs.size()});
     std::string names;
@@ -1340,7 +1352,8 @@ int Simulation::run() {
   if (share_sphere_.size() > 2)  // what the threads exchange each step (docs/performance.md, fifth round)
     log_->info("thread shares: {}, {} pair rows naming another share's sphere (force hand-overs), {} ghost spheres",
                share_sphere_.size() - 1, foreign_row_.size(), ghost_sphere_.size());
-  log_->info("{}", timers_.report(ctx_->step, particles_.owned()));
+  log_->info("{}", timers_.report(ctx_->step - timed_from_step_, particles_.owned()));
+  log_->info("set-up (first force evaluation, not in the table): {:.3g} s", setup_seconds_);
   return status;
 }
 

@@ -5,6 +5,7 @@
 
 #include <granframe/neighbour.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -48,6 +49,10 @@ struct TimerTable {
   void add(int k, double s) {
     seconds[k] += s;
     ++calls[k];
+  }
+  void reset() {
+    std::fill(seconds.begin(), seconds.end(), 0.0);
+    std::fill(calls.begin(), calls.end(), 0);
   }
   std::string report(std::int64_t steps, std::size_t particles) const;
 };
@@ -138,6 +143,11 @@ class Simulation {
   Scene scene_;
   Registry& registry_;
   RunOptions options_;
+  // The step the timer table starts from: the end of build(), whose first force evaluation (the
+  // first touch of every contact column) is set-up, not a step; a resumed run times its own steps.
+  std::int64_t timed_from_step_ = 0;
+  double setup_seconds_ = 0;  // that evaluation's time
+  double observed_seconds_ = 0;  // time in observers, each timed in its own slot
   std::shared_ptr<spdlog::logger> log_;
 
   ParticleStore particles_;

@@ -102,3 +102,37 @@ TEST_CASE("a new run replaces results.h5 at its close and keeps a killed run's l
   CHECK(slurp(dir / "results.h5.tmp.bak") == "left by a killed run");
   fs::remove_all(dir);
 }
+
+TEST_CASE("the timer table in /profile covers the run's steps, every part named, the set-up left out", "[output][profile]") {
+  const fs::path dir = fs::temp_directory_path() / ("granframe_profile_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  RunOptions o;
+  o.output_dir = dir.string();
+  auto t = testing::make_sim(kScene, {}, o);
+  REQUIRE((*t)->run() == kExitOk);
+  auto f = h5::File::open((dir / "results.h5").string(), false);
+  auto prof = f.root().group("profile");
+  const std::string report = prof.attr_string("report");
+  INFO(report);
+  // 400 steps of 64 spheres: the build's first force evaluation is not a step of the table.
+  CHECK(report.find("time per part over 400 steps") != std::string::npos);
+  for (const char* part : {"(kernel) contact geometry", "(kernel) force assembly", "elastic/linear", "velocity_verlet",
+                           "snapshot", "particle_stress"})
+    CHECK(report.find(part) != std::string::npos);
+  const std::vector<double> seconds = prof.read_double("seconds");
+  std::istringstream names(prof.read_string("names"));
+  std::size_t named = 0;
+  for (std::string line; std::getline(names, line);) ++named;
+  CHECK(named == seconds.size());
+  double total = 0;
+  for (double s : seconds) {
+    CHECK(s >= 0);
+    total += s;
+  }
+  // The report's own total is the sum of the slots: "(x s measured, y s per particle-step)".
+  std::smatch m;
+  REQUIRE(std::regex_search(report, m, std::regex(R"(\(([0-9.e+-]+) s measured, ([0-9.e+-]+) s per particle-step\))")));
+  CHECK(std::stod(m[1]) == Approx(total).epsilon(0.01).margin(1e-4));
+  CHECK(std::stod(m[2]) == Approx(total / (400.0 * 64)).epsilon(0.01));
+  fs::remove_all(dir);
+}
