@@ -5,10 +5,11 @@ per particle-step against N when matplotlib is available).
 
 usage: bench/run_bench.py [--build build] [--steps 2000] [--reps 5] [--scaling] [--max-k 5]
 Runs, in each repetition and within the same minute: granframe dry (1 and 2 threads), granframe
-wet (capillary/richefeu + liquid/homogeneous, 1 and 2 threads), LAMMPS pair granular (1 and 2
-MPI ranks); the one-core runs of both codes pinned, once on each of the first two cores (they
-need not be equally fast). --scaling adds periodic tilings of the packing, 8000 k^3 spheres for
-k = 1..max-k, once on each core (the faster kept).
+wet (capillary/richefeu + liquid/homogeneous, 1 and 2 threads), granframe dry with the peer's
+friction arithmetic (viscous_update: explicit, 1 thread), LAMMPS pair granular (1 and 2 MPI
+ranks); the one-core runs of both codes pinned, once on each of the first two cores (they need
+not be equally fast). --scaling adds periodic tilings of the packing, 8000 k^3 spheres for
+k = 1..max-k, granframe and LAMMPS once on each core (the faster kept).
 Timing only: nothing here is a test. Run it on a quiet machine.
 """
 import argparse, os, platform, re, shutil, statistics, subprocess, sys, tempfile, time
@@ -72,8 +73,8 @@ def granframe_scene(work, packing, lo, hi, steps, template="dry_periodic_8000.ya
     return path
 
 
-def run_granframe(exe, scene, threads, work, cpu=None):
-    rss, out = peak_rss_kb(f"{exe} run {scene} -o {work}/gf_out --quiet --threads {threads}", cpu=cpu)
+def run_granframe(exe, scene, threads, work, cpu=None, extra=""):
+    rss, out = peak_rss_kb(f"{exe} run {scene} -o {work}/gf_out --quiet --threads {threads}{extra}", cpu=cpu)
     m = re.search(r"\(([0-9.e+-]+) s measured, ([0-9.e+-]+) s per particle-step\)", out)
     nb = re.search(r"neighbour search: (\d+) builds, (\d+) candidate pairs \(([0-9.]+) per particle\), (\d+) interacting", out)
     table = out[m.start():] if m else ""
@@ -81,8 +82,10 @@ def run_granframe(exe, scene, threads, work, cpu=None):
     return float(m.group(2)), rss, nb.groups() if nb else None, table
 
 
-def run_lammps(work, ranks, steps, natoms, cpu=None):
+def run_lammps(work, ranks, steps, natoms, cpu=None, datafile=None):
     cmd = f"lmp -in lammps_bench.in -log none -screen none -var nsteps {steps}"
+    if datafile:
+        cmd += f" -var datafile {datafile}"
     if ranks > 1:
         cmd = f"mpirun --allow-run-as-root --oversubscribe -np {ranks} " + cmd.replace("-screen none", "-screen none")
     out, _ = sh(cmd.replace("-log none", "-log lmp.log"), cwd=work, cpu=cpu)
@@ -142,6 +145,14 @@ def main():
     lo, hi = -1.4999053947708700e-02, 1.4999053947708700e-02
     dry = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
     wet = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps, "wet_periodic_8000.yaml")
+    # The peer's arithmetic: LAMMPS runs the friction law as printed (explicit viscous force, capped
+    # by Coulomb), granframe's default caps it so that it cannot reverse the sliding in one step
+    # (viscous_update: limited, docs/laws.md), which costs a contact count per sphere. The explicit
+    # run is past that law's stability bound at this dt (hence --force), as the peer's run is.
+    dry_explicit = os.path.join(work, "scene_dry_explicit.yaml")
+    text = open(dry).read()
+    assert "mu: 0.4}" in text
+    open(dry_explicit, "w").write(text.replace("mu: 0.4}", "mu: 0.4, viscous_update: explicit}"))
     rows, nbinfo, rss, profile = {}, {}, {}, {}
     # One-core runs of both codes are pinned, each on each of the first two cores: this VM's two
     # cores need not be equally fast (docs/performance.md, sixth round), and a ratio between runs
@@ -157,9 +168,9 @@ def main():
         # One repetition = every configuration once, back to back: the ratios compare runs made
         # within the same minute on a machine whose load changes.
         rep_line_cost.append(line_cost())
-        for label, scene in (("dry", dry), ("wet", wet)):
-            for threads, cpu in [(1, c) for c in cores] + [(2, None)]:
-                t, r, nb, table = run_granframe(exe, scene, threads, work, cpu)
+        for label, scene in (("dry", dry), ("wet", wet), ("dry explicit", dry_explicit)):
+            for threads, cpu in [(1, c) for c in cores] + ([(2, None)] if label != "dry explicit" else []):
+                t, r, nb, table = run_granframe(exe, scene, threads, work, cpu, " --force" if "explicit" in label else "")
                 key = gf_key(label, threads, cpu)
                 rows.setdefault(key, []).append(t)
                 nbinfo[label] = nb or nbinfo.get(label)
@@ -181,14 +192,15 @@ def main():
     # one-thread run (on the slower core it comes out higher).
     worst = lambda per_core, pick: pick(per_core.values(), key=lambda r: r[0])
     r_l1c = {c: per_rep(gf_key("dry", 1, c), lmp_key(1, c)) for c in cores}
+    r_xc = {c: per_rep(gf_key("dry explicit", 1, c), lmp_key(1, c)) for c in cores}
     r_sc = {c: per_rep(gf_key("dry", 1, c), gf_key("dry", 2, None)) for c in cores}
     r_swc = {c: per_rep(gf_key("wet", 1, c), gf_key("wet", 2, None)) for c in cores}
     r_wc = {c: per_rep(gf_key("wet", 1, c), gf_key("dry", 1, c)) for c in cores}
     r_l1, r_s, r_sw, r_w = worst(r_l1c, max), worst(r_sc, min), worst(r_swc, min), worst(r_wc, max)
+    r_x = worst(r_xc, max)
     r_l2 = per_rep(gf_key("dry", 2, None), lmp_key(2, None))
     r_w2 = per_rep(gf_key("wet", 2, None), gf_key("dry", 2, None))
     fast = min(cores, key=lambda c: m[gf_key("dry", 1, c)][0])  # the faster core (dry, one thread)
-    l1 = m[lmp_key(1, fast)][0]
     scaling = []
     if args.scaling:
         for k in range(1, args.max_k + 1):
@@ -197,11 +209,17 @@ def main():
             steps = max(20, int(args.steps * 8000 / n))
             sc = granframe_scene(work, pk, nlo, nhi, steps)
             # On each core, the faster kept: one run per N is exposed to a slow spell of the core.
+            # LAMMPS the same way, on the same tiling: how both codes' costs grow with N.
             runs = [run_granframe(exe, sc, 1, work, c) for c in cores]
             t, r, nb, _ = min(runs, key=lambda x: x[0])
-            scaling.append((n, steps, t, r, nb))
+            data = os.path.join(work, f"packing_{k}.data")
+            sh(f"sh txt2data.sh {pk} > {data}", cwd=work)
+            tl = min(run_lammps(work, 1, steps, n, c, data)[0] for c in cores)
+            scaling.append((n, steps, t, r, nb, tl))
             os.remove(pk)
-            print(f"bench: N = {n}: {t:.3g} s per particle-step, peak RSS {r} kB ({time.time() - t_start:.0f} s)", flush=True)
+            os.remove(data)
+            print(f"bench: N = {n}: {t:.3g} s per particle-step (LAMMPS {tl:.3g}), peak RSS {r} kB "
+                  f"({time.time() - t_start:.0f} s)", flush=True)
     lines_after = line_cost()
     load = os.getloadavg()
     cpu = platform.processor() or platform.machine()
@@ -259,19 +277,28 @@ def main():
               f"| granframe dry speed-up 1 -> 2 threads | {r_s[0]:.2f} | {r_s[1]:.2f} - {r_s[2]:.2f} | >= 1.8 | {ok(r_s[0], 1.8, False)} | {per_core(r_sc)} |",
               f"| granframe wet speed-up 1 -> 2 threads | {r_sw[0]:.2f} | {r_sw[1]:.2f} - {r_sw[2]:.2f} | >= 1.8 | {ok(r_sw[0], 1.8, False)} | {per_core(r_swc)} |",
               f"| granframe wet / dry, 1 thread | {r_w[0]:.2f} | {r_w[1]:.2f} - {r_w[2]:.2f} | <= 1.5 | {ok(r_w[0], 1.5)} | {per_core(r_wc)} |",
-              f"| granframe wet / dry, 2 threads | {r_w2[0]:.2f} | {r_w2[1]:.2f} - {r_w2[2]:.2f} | <= 1.5 | {ok(r_w2[0], 1.5)} | |"]
+              f"| granframe wet / dry, 2 threads | {r_w2[0]:.2f} | {r_w2[1]:.2f} - {r_w2[2]:.2f} | <= 1.5 | {ok(r_w2[0], 1.5)} | |",
+              f"| granframe dry 1 thread with the peer's arithmetic (viscous_update: explicit) / LAMMPS 1 rank | {r_x[0]:.2f} | "
+              f"{r_x[1]:.2f} - {r_x[2]:.2f} | (information) | | {per_core(r_xc)} |",
+              "", "The targets are judged on granframe's default, `viscous_update: limited`, which caps the viscous friction "
+              "so that it cannot reverse a contact's sliding within a step and so needs each sphere's count of frictional "
+              "contacts; the last row runs the law as LAMMPS does (the printed law, past its stability bound at this dt: "
+              "docs/laws.md)."]
     # What limits a target that is not met (the analysis behind it: docs/performance.md).
     limits = []
     if r_l1[0] > 0.5 or r_l2[0] > 0.5:
-        limits.append("- **granframe vs LAMMPS**: granframe makes about seven passes per step over the contact table "
-                      "(geometry with the force reset, one per sub-law, friction's contact count, the force scatter, events), "
-                      "where LAMMPS's `pair granular` makes one fused pass over its neighbour list. Their square roots and "
-                      "divisions now run vectorised (simd.hpp: AVX-512/AVX2 chosen at run time, the same bits at every "
-                      "level); what is left is the loads: perf puts the geometry's time on the reads of particle j's rows, "
-                      "and running the laws chunk by chunk so that their columns stay in L2, or packing each sphere's "
-                      "position, velocity, spin and radius into one record, did not help (measured: docs/performance.md, "
-                      "fourth round). The ratio needs the geometry and the laws fused into one pass per contact (a "
-                      "law-stack contract that inlines sub-laws), not done.")
+        limits.append("- **granframe vs LAMMPS**: granframe makes about six passes per step over the contact table "
+                      "(geometry with the force reset, one per sub-law, the force scatter, events), where LAMMPS's `pair "
+                      "granular` makes one fused pass over its neighbour list. The square roots and divisions run "
+                      "vectorised (simd.hpp: AVX-512/AVX2 chosen at run time, the same bits at every level), the friction's "
+                      "contact counts are kept from step to step; what is left is the loads: perf puts the geometry's time "
+                      "on the reads of particle j's position, velocity and spin, and the scatter's on the additions to "
+                      "particle j's force, which one fused pass would make as well. Measured against the other candidates "
+                      "(docs/performance.md): running every pass chunk by chunk so that the columns stay in L2, or packing "
+                      "each sphere's position, velocity, spin and radius into one record, did not help (fourth round); the "
+                      "three dry sub-laws fused into one loop (a one-off patch with the same bits) saved 40 us of the "
+                      "~640 us step, 6 % (seventh round). The last ratio row shows what the default friction's "
+                      "stabilisation costs against the peer's arithmetic.")
     if r_s[0] < 1.8 or r_sw[0] < 1.8:
         if load_start < 0.5 * (os.cpu_count() or 1):
             limits.append("- **2 threads**: every loop is parallel and follows one split of the spheres and of the pair "
@@ -302,11 +329,16 @@ def main():
                       "now in a loop of independent calls: docs/performance.md, sixth round), the neighbour check and its "
                       "rebuilds about 20 us more than dry (the wet packing closes up: 6 builds against 1).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
+        tls = [s[5] for s in scaling]
         limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
-                      "beyond, the random reads of particle j's rows miss the caches and the TLB (4 kB pages). Running the "
-                      "passes chunk by chunk, so that their columns stay in L2, does not help at 512 000 spheres; huge pages "
-                      "(GLIBC_TUNABLES=glibc.malloc.hugetlb=1) give 8 % there; and the 8000-sphere step, whose working set "
-                      "fits the caches, gained most from the vector units (docs/performance.md, fourth round).")
+                      "beyond, every pass streams its columns from DRAM and the random reads of particle j miss the caches "
+                      "and the TLB (4 kB pages). The geometry and the scatter prefetch sphere j's data once those arrays "
+                      "outgrow the L2 (seventh round: -17 % at 216 000 spheres); running the passes chunk by chunk does "
+                      "not help at 512 000 spheres, huge pages (GLIBC_TUNABLES=glibc.malloc.hugetlb=1) give 0-10 % "
+                      "(docs/performance.md). LAMMPS on the same tilings and cores grows by "
+                      f"{max(tls) / min(tls):.2f} x over the same range (the table): the cost of leaving the caches is "
+                      "the machine's, and granframe's lead over LAMMPS, largest at 8000 spheres whose working set fits, "
+                      f"is {scaling[-1][2] / scaling[-1][5]:.2f} x LAMMPS at N = {scaling[-1][0]}.")
     if len(scaling) >= 2 and 1024 * (scaling[-1][3] - scaling[-2][3]) / (scaling[-1][0] - scaling[-2][0]) > 1000:
         limits.append("- **memory**: the contact table is about 70 % of it (3.8 candidate pairs per sphere, each with keys, "
                       "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags and the "
@@ -329,16 +361,19 @@ def main():
         lines += ["", "## N-scaling (dry, 1 thread)", "",
                   "Periodic k x k x k tilings of the packing (same density, same contacts per particle); steps = "
                   f"max(20, {args.steps} x 8000 / N); one run pinned on each core, the faster kept.", "",
-                  "| N | steps | s per particle-step | vs N = 8000 | peak RSS (kB) | RSS per particle (B) | candidate pairs per particle |",
-                  "|---|---|---|---|---|---|---|"]
-        t0 = scaling[0][2]
-        for n, steps, t, r, nb in scaling:
-            lines.append(f"| {n} | {steps} | {t:.3g} | {t / t0:.2f} | {r} | {1024 * r / n:.0f} | {nb[2] if nb else '?'} |")
+                  "| N | steps | s per particle-step | vs N = 8000 | LAMMPS 1 rank | LAMMPS vs N = 8000 | granframe / LAMMPS "
+                  "| peak RSS (kB) | RSS per particle (B) | candidate pairs per particle |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        t0, tl0 = scaling[0][2], scaling[0][5]
+        for n, steps, t, r, nb, tl in scaling:
+            lines.append(f"| {n} | {steps} | {t:.3g} | {t / t0:.2f} | {tl:.3g} | {tl / tl0:.2f} | {t / tl:.2f} | {r} | "
+                         f"{1024 * r / n:.0f} | {nb[2] if nb else '?'} |")
         ts = [s[2] for s in scaling]
+        tls = [s[5] for s in scaling]
         lines += ["", f"Spread of the time per particle-step over N: max/min = {max(ts) / min(ts):.2f} (target: flat within 30 %, "
-                  f"i.e. <= 1.3: {ok(max(ts) / min(ts), 1.3)})."]
+                  f"i.e. <= 1.3: {ok(max(ts) / min(ts), 1.3)}); LAMMPS on the same tilings and cores: {max(tls) / min(tls):.2f}."]
         if len(scaling) >= 2:
-            (n1, _, _, r1, _), (n2, _, _, r2, _) = scaling[-2], scaling[-1]
+            (n1, _, _, r1, _, _), (n2, _, _, r2, _, _) = scaling[-2], scaling[-1]
             lines += [f"Memory per particle, from the growth of the peak RSS between the two largest N (fixed costs cancel): "
                       f"{1024 * (r2 - r1) / (n2 - n1):.0f} B per particle, contacts included (aim: <= 1 kB)."]
         try:
@@ -346,9 +381,9 @@ def main():
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
             fig, ax = plt.subplots(figsize=(5, 3.5))
-            ax.semilogx([s[0] for s in scaling], [s[2] for s in scaling], "o-", label="granframe, 1 thread")
-            ax.axhline(l1, color="gray", ls="--", label=f"LAMMPS 1 rank, N = 8000 (core {fast})")
-            ax.set_ylim(0, max(max(ts), l1) * 1.2)
+            ax.semilogx([s[0] for s in scaling], ts, "o-", label="granframe, 1 thread")
+            ax.semilogx([s[0] for s in scaling], tls, "s--", color="gray", label="LAMMPS pair granular, 1 rank")
+            ax.set_ylim(0, max(max(ts), max(tls)) * 1.2)
             ax.set_xlabel("number of spheres N")
             ax.set_ylabel("s per particle-step")
             ax.set_title("dry paper law, periodic packing")
