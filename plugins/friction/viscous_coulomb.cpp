@@ -289,11 +289,20 @@ class ViscousCoulomb final : public Interaction {
     }
     const bool walls = acts_on_walls;
     const bool list = lists(ctx);
-    if (z_.size() != np || !pairs_.current(ctx.pairs) || (walls && !walls_.current(ctx.wall_contacts)) || list != list_kept_)
+    // The compliances follow the counts: recomputed for every sphere after a recount or when a
+    // sphere's motion was imposed or freed (its flags), else only for the spheres whose count
+    // changed (update), which keeps a pass over the spheres, and on several threads a parallel
+    // region, out of most steps.
+    const bool flags_changed = !std::equal(p.flags.begin(), p.flags.end(), flags_seen_.begin(), flags_seen_.end());
+    if (flags_changed) flags_seen_.assign(p.flags.begin(), p.flags.end());
+    bool every_sphere = flags_changed || shared_compliance_.size() != np;
+    if (z_.size() != np || !pairs_.current(ctx.pairs) || (walls && !walls_.current(ctx.wall_contacts)) || list != list_kept_) {
       recount(ctx, list);
-    else
-      update(ctx, list);
-    if (limited_) {
+      every_sphere = true;
+    } else {
+      update(ctx, list, limited_ && !every_sphere);
+    }
+    if (limited_ && every_sphere) {
       shared_compliance_.resize(np);
       const int* __restrict z = z_.data();
       const std::uint8_t* __restrict flags = p.flags.data();
@@ -350,8 +359,9 @@ class ViscousCoulomb final : public Interaction {
   }
 
   // The rows whose overlap began or ended since the last count: found by blocks of rows (a
-  // block without a change costs a vectorised comparison), applied to the counts in row order.
-  void update(Context& ctx, bool list) {
+  // block without a change costs a vectorised comparison), applied to the counts in row order;
+  // `compliances`: the changed spheres' compliances too.
+  void update(Context& ctx, bool list, bool compliances) {
     // One list per thread of the scan: as many as the row shares if they are more (a test may
     // split the rows into more shares than there are threads, RunOptions::thread_split).
     const std::size_t threads = std::max<std::size_t>(omp_get_max_threads(), ctx.pairs.thread_rows.size());
@@ -398,6 +408,10 @@ class ViscousCoulomb final : public Interaction {
         const int d = in & kOverlap ? 1 : -1;
         z_[t.i[c]] += d;
         z_[t.j[c]] += d;
+        if (compliances) {
+          refresh_compliance(ctx.particles, t.i[c]);
+          refresh_compliance(ctx.particles, t.j[c]);
+        }
         if (!list) continue;
         if (d < 0) {  // stays listed, computed as out of contact, until the list is compacted
           mobilisation[c] = 0.0;
@@ -414,7 +428,15 @@ class ViscousCoulomb final : public Interaction {
     auto& w = ctx.wall_contacts;
     changed_[0].clear();  // the serial scan writes thread 0's list
     scan(w, true, walls_, 0, w.size());
-    for (const std::uint32_t c : changed_[0]) z_[w.i[c]] += walls_.in[c] & kOverlap ? 1 : -1;
+    for (const std::uint32_t c : changed_[0]) {
+      z_[w.i[c]] += walls_.in[c] & kOverlap ? 1 : -1;
+      if (compliances) refresh_compliance(ctx.particles, w.i[c]);
+    }
+  }
+
+  // The same expression as count_contacts' loop over every sphere: the same bits.
+  void refresh_compliance(const ParticleStore& p, Index i) {
+    shared_compliance_[i] = (p.flags[i] & kFixed) || z_[i] == 0 ? 0.0 : z_[i] * unit_compliance_[i];
   }
 
   double gamma_t_ = 0, mu_ = 0;
@@ -423,6 +445,7 @@ class ViscousCoulomb final : public Interaction {
   std::int64_t counted_step_ = -1;
   Overlaps pairs_, walls_;
   std::vector<int> z_;  // frictional contacts per sphere, both tables
+  std::vector<std::uint8_t> flags_seen_;  // the spheres' flags when the compliances were computed
   std::vector<std::vector<std::uint32_t>> changed_;  // per thread: rows whose overlap began or ended
   // The pair table's rows in overlap (lists()): those that left it stay until the list is
   // compacted, computed as any row out of contact.

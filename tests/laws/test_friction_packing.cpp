@@ -150,7 +150,9 @@ void check_against_recount(Simulation& sim, CountCheck& out) {
         ++z[t->i[c]];
         if (!t->walls()) ++z[t->j[c]];
       }
-  auto compliance = [&](Index i) { return z[i] * (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]); };
+  auto compliance = [&](Index i) {
+    return p.is_fixed(i) ? 0.0 : z[i] * (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]);
+  };
   for (ContactTable* t : {&sim.pairs(), &sim.wall_contacts()}) {
     const auto mobilisation = t->state(t->find_state("friction_mobilisation"));
     for (std::size_t c = 0; c < t->size(); ++c) {
@@ -192,6 +194,15 @@ TEST_CASE("the limited friction's contact counts, kept from step to step, agree 
     const std::uint64_t first_generation = sim.pairs().generation();
     sim.step();  // the first step reuses the count of the initial force evaluation (same step number)
     for (int s = 0; s < 4000; ++s) {
+      // Near the end, some spheres get an imposed motion (their compliance drops to 0) and one is
+      // freed again later: the compliances follow the flags as well as the counts.
+      if (s == 3700)
+        for (std::size_t k = 0; k < sim.particles().size(); k += 50) {  // held where they are
+          sim.particles().flags[k] |= kFixed;
+          sim.particles().velocity[k].setZero();
+          sim.particles().angular_velocity[k].setZero();
+        }
+      if (s == 3850) sim.particles().flags[50] &= static_cast<std::uint8_t>(~kFixed);
       sim.step();
       made += sim.pairs().made.size();
       broken += sim.pairs().broken.size();
