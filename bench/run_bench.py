@@ -336,9 +336,10 @@ def main():
                       "outgrow the L2 (seventh round: -17 % at 216 000 spheres); running the passes chunk by chunk does "
                       "not help at 512 000 spheres, huge pages (GLIBC_TUNABLES=glibc.malloc.hugetlb=1) give 0-10 % "
                       "(docs/performance.md). LAMMPS on the same tilings and cores grows by "
-                      f"{max(tls) / min(tls):.2f} x over the same range (the table): the cost of leaving the caches is "
-                      "the machine's, and granframe's lead over LAMMPS, largest at 8000 spheres whose working set fits, "
-                      f"is {scaling[-1][2] / scaling[-1][5]:.2f} x LAMMPS at N = {scaling[-1][0]}.")
+                      f"{max(tls) / min(tls):.2f} x over the same range (the table): leaving the caches costs both codes; "
+                      f"granframe takes {scaling[0][2] / scaling[0][5]:.2f} x LAMMPS's time at N = {scaling[0][0]}, whose "
+                      f"working set fits the caches, and {scaling[-1][2] / scaling[-1][5]:.2f} x at N = {scaling[-1][0]}, "
+                      "where both stream from DRAM and granframe's passes move more bytes than LAMMPS's one.")
     if len(scaling) >= 2 and 1024 * (scaling[-1][3] - scaling[-2][3]) / (scaling[-1][0] - scaling[-2][0]) > 1000:
         limits.append("- **memory**: the contact table is about 70 % of it (3.8 candidate pairs per sphere, each with keys, "
                       "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags and the "
