@@ -78,8 +78,8 @@ inline PairLoad pair_load(const PairForceColumns& t, std::size_t c) {
 // Software prefetch of the spheres j that the pair loops read (or add to) at random, some rows
 // ahead, once those per-sphere arrays outgrow the core's L2: then each j is a miss to L3 or DRAM,
 // and a tight loop has too few of them in flight. Measured (docs/performance.md, seventh round):
-// at 216 000 spheres the geometry 17.5 -> 14.2 ms and the scatter 10.5 -> 6.4 ms per step; at
-// 8000 spheres, whose arrays fit, the geometry's prefetches cost 3-7 %, so they are off there.
+// at 216 000 spheres the geometry 16.7 -> 13.7 ms and the scatter 10.3 -> 6.7-7.0 ms per step;
+// at 8000 spheres, whose arrays fit, the geometry's prefetches cost 3-7 %, so they are off there.
 constexpr std::size_t kPrefetchRows = 32;
 std::size_t l2_bytes() {
   static const std::size_t size = [] {
@@ -284,8 +284,8 @@ void Simulation::build() {
   lightest_reduced_mass_ = lightest_pair(particles_).reduced_mass;
   last_guard_kinetic_energy_ = peak_kinetic_energy_ = kinetic_energy();
   // The timer table times the steps only (LAMMPS's loop time likewise excludes its set-up, which
-  // computes the first forces): at 10^6 spheres the first evaluation, faulting in every contact
-  // column, took as long as ten steps and was counted as a step.
+  // computes the first forces): at 64 000 spheres this first evaluation's geometry, faulting in
+  // every contact column, took 49 ms against 3.4 ms in a step, and was counted as a step.
   for (double t : timers_.seconds) setup_seconds_ += t;
   timers_.reset();
   timed_from_step_ = ctx_->step;
