@@ -237,7 +237,7 @@ def main():
                 else ": other jobs share the cores, so absolute times are slowed") + "; the ratios compare runs made back to back).", "",
              f"- granframe: `{gf_ver}`, `{os.path.relpath(exe, ROOT)} run SCENE --threads N` (scenes: bench/dry_periodic_8000.yaml, "
              f"bench/wet_periodic_8000.yaml, {args.steps} steps); time = the run's own measured step-loop time (end-of-run timer "
-             "table; set-up and the first neighbour build excluded).",
+             "table; set-up, with the first neighbour build and the first force evaluation, excluded: docs/output.md).",
              f"- LAMMPS: {lmp_ver} (Debian `lammps`), `lmp -in bench/peer/lammps_bench.in -var nsteps {args.steps}` "
              "(and `mpirun -np 2`); time = LAMMPS's \"Loop time\".",
              "- Same packing (shared/bench/packing8000.txt), periodic, dt = 1e-6 s, from rest, skin 1e-4 m, kn = 1000 N/m, "
@@ -311,8 +311,7 @@ def main():
                           "regions, and the two cores' cost of shared lines changes from minute to minute (2-thread "
                           "speed-ups of 1.6-1.7 and of 1.1-1.3 for the same binary within the same quarter hour, "
                           "docs/performance.md): the profile below, 2 threads, shows where. MPI ranks (LAMMPS) share no "
-                          "lines; granframe's threads still share the ghost and hand-over buffers and the per-sphere "
-                          "arrays of laws (friction's contact count). And the two cores need not be equally fast (the "
+                          "lines; granframe's threads still share the ghost and hand-over buffers. And the two cores need not be equally fast (the "
                           "one-core runs above, per core): with equal shares the slower core sets the pace, which "
                           "bounds the speed-up against the faster core's one-thread run; moving the share boundaries "
                           "to even out the threads' geometry times did not help (docs/performance.md, sixth round).")
