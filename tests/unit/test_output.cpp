@@ -48,15 +48,21 @@ std::string grid_of(const std::string& xdmf, const std::string& step) {
   if (start == std::string::npos) return {};
   return xdmf.substr(start, xdmf.find("</Grid>", start) - start);
 }
-}  // namespace
 
-TEST_CASE("results.xdmf lists every snapshot with radius, velocity and particle_stress pressure", "[output]") {
-  const fs::path dir = fs::temp_directory_path() / ("granframe_output_" + std::to_string(::getpid()));
+// kScene run to its end into a fresh folder of the temporary directory (removed by the caller).
+fs::path run_scene_in(const std::string& tag) {
+  const fs::path dir = fs::temp_directory_path() / ("granframe_" + tag + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   RunOptions o;
   o.output_dir = dir.string();
   auto t = testing::make_sim(kScene, {}, o);
   REQUIRE((*t)->run() == kExitOk);
+  return dir;
+}
+}  // namespace
+
+TEST_CASE("results.xdmf lists every snapshot with radius, velocity and particle_stress pressure", "[output]") {
+  const fs::path dir = run_scene_in("output");
   // Closed: renamed into place, no live file; the index names the final file.
   REQUIRE(fs::exists(dir / "results.h5"));
   CHECK_FALSE(fs::exists(dir / "results.h5.tmp"));
@@ -104,12 +110,7 @@ TEST_CASE("a new run replaces results.h5 at its close and keeps a killed run's l
 }
 
 TEST_CASE("the timer table in /profile covers the run's steps, every part named, the set-up left out", "[output][profile]") {
-  const fs::path dir = fs::temp_directory_path() / ("granframe_profile_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  RunOptions o;
-  o.output_dir = dir.string();
-  auto t = testing::make_sim(kScene, {}, o);
-  REQUIRE((*t)->run() == kExitOk);
+  const fs::path dir = run_scene_in("profile");
   auto f = h5::File::open((dir / "results.h5").string(), false);
   auto prof = f.root().group("profile");
   const std::string report = prof.attr_string("report");
