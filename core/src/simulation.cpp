@@ -818,10 +818,12 @@ void Simulation::interaction_phase() {
   compute_geometry(pairs_);
   compute_geometry(wall_contacts_);
   timers_.add(t_geometry_, since(t0));
-  for (auto* law : interactions_) {
+  absorb_laws();
+  for (std::size_t k = 0; k < interactions_.size(); ++k) {
+    Interaction* law = interactions_[k];
     t0 = Clock::now();
     ContactBatch b{pairs_, 0, pairs_.size(), false};
-    law->compute(*ctx_, b);
+    if (!absorbed_[k]) law->compute(*ctx_, b);
     if (law->acts_on_walls && wall_contacts_.size() > 0) {
       ContactBatch bw{wall_contacts_, 0, wall_contacts_.size(), true};
       law->compute(*ctx_, bw);
@@ -831,6 +833,35 @@ void Simulation::interaction_phase() {
   t0 = Clock::now();
   assemble_forces();
   timers_.add(t_assembly_, since(t0));
+}
+
+// Which laws a later law computes in its own pass over the pair table this step
+// (Interaction::absorb); asked every step, as a stage may change what the laws say.
+void Simulation::absorb_laws() {
+  const std::size_t n = interactions_.size();
+  absorbs_.assign(n, 0);
+  absorbed_.assign(n, 0);
+  absorbs_logged_.resize(n, 0);
+  for (std::size_t k = 1; k < n && k < 64; ++k) {
+    const std::uint64_t mask = interactions_[k]->absorb(*ctx_, std::span<Interaction* const>(interactions_.data(), k)) &
+                               ((std::uint64_t{1} << k) - 1);
+    absorbs_[k] = mask;
+    for (std::size_t e = 0; e < k; ++e)
+      if (mask >> e & 1) absorbed_[e] = 1;
+    if (mask == absorbs_logged_[k]) continue;
+    absorbs_logged_[k] = mask;
+    std::string who;
+    for (std::size_t e = 0; e < k; ++e)
+      if (mask >> e & 1) {
+        if (!who.empty()) who += ", ";
+        who += interactions_[e]->type();
+      }
+    if (mask) log_->info("{} computes {} in its own pass over the pair table (the same forces; their rows of the timer table count only wall contacts)", interactions_[k]->type(), who);
+    else log_->info("{} no longer computes the laws before it in its own pass", interactions_[k]->type());
+  }
+  // A law absorbed by one that is itself absorbed would not run at all.
+  for (std::size_t k = 0; k < n; ++k)
+    if (absorbed_[k] && absorbs_[k]) throw std::logic_error(interactions_[k]->type() + " both absorbs earlier laws and is absorbed");
 }
 
 void Simulation::run_phase(Phase phase) {

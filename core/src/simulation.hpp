@@ -91,6 +91,9 @@ class Simulation {
   Context& context() { return *ctx_; }
   ParticleStore& particles() { return particles_; }
   ContactTable& pairs() { return pairs_; }
+  // Whether a later law computed interactions[k] in its own pass over the pair table in the
+  // last interaction phase (Interaction::absorb).
+  bool law_absorbed(std::size_t k) const { return k < absorbed_.size() && absorbed_[k]; }
   ContactTable& wall_contacts() { return wall_contacts_; }
   Domain& domain() { return domain_; }
   const Scene& scene() const { return scene_; }
@@ -119,6 +122,7 @@ class Simulation {
   void run_phase(Phase p);
   void neighbour_phase(bool force_rebuild = false);
   void interaction_phase();
+  void absorb_laws();
   void compute_geometry(ContactTable& t);
   void assemble_forces();
   void scatter_forces();
@@ -186,6 +190,11 @@ class Simulation {
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;
   std::vector<Interaction*> interactions_;
+  // Per law: the laws before it that it computes in its own pass over the pair table (bit k:
+  // interactions_[k]), as Interaction::absorb said this step and the step before (logged when
+  // it changes); per law whether a later law absorbs it this step.
+  std::vector<std::uint64_t> absorbs_, absorbs_logged_;
+  std::vector<std::uint8_t> absorbed_;
   std::vector<Component*> boundaries_;
   Component* liquid_ = nullptr;
   std::vector<ObserverSlot> observers_;

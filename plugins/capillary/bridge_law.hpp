@@ -32,6 +32,9 @@ class BridgeLaw : public Interaction {
   double bridge_rupture_distance(double volume, double ri, double rj) const override {
     return volume > 0 ? shape(volume, ri, rj).rupture : 0.0;
   }
+  // Writes fn_cohesion and active only: a friction law after it may compute the elastic and
+  // damping laws before it in its own pass.
+  NormalForm normal_form() const override { return {NormalForm::none, 0.0}; }
 
  protected:
   // Cold paths only (distribution, advice); the contact loop calls the final class directly.

@@ -39,6 +39,11 @@ void ElasticLinear::compute(Context& ctx, ContactBatch& b) {
   }
 }
 
+// compute() on every pair without a material filter, as a law that absorbs it must reproduce.
+Interaction::NormalForm ElasticLinear::normal_form() const {
+  return material_filter.empty() ? NormalForm{NormalForm::spring, kn_} : NormalForm{};
+}
+
 void ElasticLinear::advise_timestep(const Context& ctx, std::vector<TimestepBound>& out) const {
   const auto lp = lightest_pair(ctx.particles);
   if (lp.reduced_mass <= 0) return;

@@ -1,6 +1,8 @@
 // The contact plugin's laws (private to this plugin).
 #pragma once
 #include <granframe/plugin.hpp>
+#include <cstdint>
+#include <vector>
 
 namespace granframe::contact {
 
@@ -10,6 +12,7 @@ class ElasticLinear final : public Interaction {
   void configure(const Params& p) override;
   void compute(Context& ctx, ContactBatch& b) override;
   double normal_stiffness() const override { return kn_; }
+  NormalForm normal_form() const override;
   void advise_timestep(const Context& ctx, std::vector<TimestepBound>& out) const override;
 
  private:
@@ -24,10 +27,16 @@ class NormalViscous final : public Interaction {
   void compute(Context& ctx, ContactBatch& b) override;
   void advise_timestep(const Context& ctx, std::vector<TimestepBound>& out) const override;
   double normal_damping_ratio() const override { return alpha_; }
+  NormalForm normal_form() const override;
 
  private:
   double alpha_ = 0, kn_ = 0;
   bool clip_ = false;
+  // -2 alpha_n sqrt(kn m) per pair row, kept while the pair table's rows, and so their reduced
+  // masses (contacts.hpp), stay the same: its square root was most of the law's time.
+  std::vector<double> row_factor_;
+  std::uint64_t factor_generation_ = ~std::uint64_t{0};
+  double factor_coef_ = 0;
 };
 
 }  // namespace granframe::contact

@@ -66,12 +66,43 @@ class ViscousCoulomb final : public Interaction {
         .doc("limited: the viscous force never exceeds the force that stops the sliding within one step "
              "(tangential mass of both spheres, shared among their frictional contacts); explicit: gamma_t |vt| "
              "as printed, unstable (sign flip every step, held only by the Coulomb cap) once gamma_t dt / mt > 2");
+    d.boolean("absorb").def(true).doc(
+        "compute the linear elastic and damping laws before it (elastic/linear, damping/normal_viscous, with "
+        "only capillary laws besides them) in its own pass over the pair table: the same forces, bit for bit, "
+        "one pass over the contact columns instead of three; false: each law its own pass");
   }
 
   void configure(const Params& p) override {
     gamma_t_ = p.real("gamma_t");
     mu_ = p.real("mu");
     limited_ = p.string("viscous_update") == "limited";
+    absorb_ = p.boolean("absorb");
+  }
+
+  // The stack before it may be one linear spring and one linear dashpot after it, besides laws
+  // that leave fn_contact alone (capillary): then fn_contact is 0 before the spring, and this
+  // law computes both in its loop, in their order and with their expressions (normal_form),
+  // instead of reading fn_contact after their two passes. Walls: they run as usual.
+  std::uint64_t absorb(const Context& ctx, std::span<Interaction* const> earlier) override {
+    fused_ = false;
+    if (!absorb_ || !material_filter.empty()) return 0;
+    int spring = -1, dashpot = -1;
+    for (std::size_t k = 0; k < earlier.size(); ++k) {
+      const NormalForm f = earlier[k]->normal_form();
+      if (f.kind == NormalForm::none) continue;
+      if (f.kind == NormalForm::spring && spring < 0 && dashpot < 0) {
+        spring = static_cast<int>(k);
+        spring_kn_ = f.coefficient;
+      } else if (f.kind == NormalForm::dashpot && spring >= 0 && dashpot < 0) {
+        dashpot = static_cast<int>(k);
+        dashpot_coefficient_ = f.coefficient;
+      } else {
+        return 0;
+      }
+    }
+    if (spring < 0 || dashpot < 0) return 0;
+    fused_ = true;
+    return std::uint64_t{1} << spring | std::uint64_t{1} << dashpot;
   }
 
   void setup(Context& ctx) override {
@@ -119,13 +150,14 @@ class ViscousCoulomb final : public Interaction {
     const double* __restrict gap = t.gap.data();
     const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
     const double* __restrict rel_v = reinterpret_cast<const double*>(t.relative_velocity.data());
-    const double* __restrict fn_contact = t.fn_contact.data();
+    double* __restrict fn_contact = t.fn_contact.data();
+    const double* __restrict reduced_mass = t.reduced_mass.data();
     const Index* __restrict ti = t.i.data();
     const Index* __restrict tj = t.j.data();
     const double* __restrict compliance = shared_compliance_.data();
     double* __restrict ft = reinterpret_cast<double*>(t.ft.data());
     double* __restrict mobilisation = mobilisation_column.data();
-    const double mu = mu_, gamma_t = gamma_t_;
+    const double mu = mu_, gamma_t = gamma_t_, kn = spring_kn_, dashpot = dashpot_coefficient_;
     const bool limited = limited_, walls = b.walls;
     const bool every_contact = material_filter.empty() && !walls;
     const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
@@ -142,11 +174,15 @@ class ViscousCoulomb final : public Interaction {
       // compacted (they get 0 like any row out of contact); without it, every row of the table.
       // Over the table's rows each thread takes the kernel's share (ContactTable::thread_rows).
       static const std::vector<std::size_t> list_positions;  // a list is split statically
-      auto slide_rows = [&]<bool Limited>(std::size_t first, std::size_t last, const std::uint32_t* list) {
+      // `Fused`: the spring and the dashpot this law absorbed (absorb) computed here first, in
+      // their expressions and order, from fn_contact = 0: fn = 0 - kn min(gap, 0), then
+      // fn += gap < 0 ? (-c sqrt(m)) (v . n) : 0; the rows it does not visit (not listed: out
+      // of overlap) keep the 0 the kernel wrote, which is also what the two laws leave there.
+      auto slide_rows = [&]<bool Limited, bool Fused>(std::size_t first, std::size_t last, const std::uint32_t* list) {
         const auto& shares = list ? list_positions : t.thread_rows;
         simd::for_shares(simd::level(), first, last, 4096, shares, [=](std::size_t b, std::size_t e) {
           constexpr std::size_t B = simd::kBlock;
-          double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B];
+          double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B], g[B], mass[B];
           double in_contact[B];  // 1 or 0: a double select vectorises with the doubles
           const std::size_t m = e - b;
           for (std::size_t k = 0; k < m; ++k) {
@@ -155,10 +191,22 @@ class ViscousCoulomb final : public Interaction {
               n[a][k] = normal[3 * c + a];
               v[a][k] = rel_v[3 * c + a];
             }
-            fn[k] = fn_contact[c];
+            if constexpr (Fused) {
+              g[k] = gap[c];
+              mass[k] = reduced_mass[c];
+            } else {
+              fn[k] = fn_contact[c];
+            }
             inverse_mass[k] = Limited ? compliance[ti[c]] + compliance[tj[c]] : 0.0;
             in_contact[k] = gap[c] < 0.0 ? 1.0 : 0.0;  // a listed row may have left overlap
           }
+          if constexpr (Fused)
+            for (std::size_t k = 0; k < m; ++k) {
+              const double elastic = 0.0 - kn * simd::min(g[k], 0.0);
+              const double gap_rate = v[0][k] * n[0][k] + v[1][k] * n[1][k] + v[2][k] * n[2][k];
+              const double fd = -dashpot * std::sqrt(mass[k]) * gap_rate;
+              fn[k] = elastic + (g[k] < 0.0 ? fd : 0.0);
+            }
           for (std::size_t k = 0; k < m; ++k) {
             const Sliding r = slide<Limited>(n[0][k], n[1][k], n[2][k], v[0][k], v[1][k], v[2][k], fn[k],
                                              inverse_mass[k], mu, gamma_t, rate_limit, dt);
@@ -172,14 +220,18 @@ class ViscousCoulomb final : public Interaction {
             const std::size_t c = list ? list[b + k] : b + k;
             mobilisation[c] = mob[k];
             for (int a = 0; a < 3; ++a) ft[3 * c + a] += f[a][k];
+            if constexpr (Fused) fn_contact[c] = fn[k];
           }
         });
       };
       const bool whole = listed && b.begin == 0 && b.end == t.size();
-      if (whole && limited) slide_rows.template operator()<true>(0, listed_.size(), listed_.data());
-      else if (whole) slide_rows.template operator()<false>(0, listed_.size(), listed_.data());
-      else if (limited) slide_rows.template operator()<true>(b.begin, b.end, nullptr);
-      else slide_rows.template operator()<false>(b.begin, b.end, nullptr);
+      const std::uint32_t* list = whole ? listed_.data() : nullptr;
+      const std::size_t first = whole ? 0 : b.begin, last = whole ? listed_.size() : b.end;
+      const bool fused = fused_ && !walls;
+      if (limited && fused) slide_rows.template operator()<true, true>(first, last, list);
+      else if (limited) slide_rows.template operator()<true, false>(first, last, list);
+      else if (fused) slide_rows.template operator()<false, true>(first, last, list);
+      else slide_rows.template operator()<false, false>(first, last, list);
       return;
     }
 #pragma omp parallel for schedule(static) if (end - begin > 4096)
@@ -441,6 +493,8 @@ class ViscousCoulomb final : public Interaction {
 
   double gamma_t_ = 0, mu_ = 0;
   bool limited_ = true;
+  bool absorb_ = true, fused_ = false;                     // absorb: this step's decision
+  double spring_kn_ = 0, dashpot_coefficient_ = 0;        // the absorbed laws' normal_form()
   int pair_slot_ = -1, wall_slot_ = -1;
   std::int64_t counted_step_ = -1;
   Overlaps pairs_, walls_;

@@ -220,3 +220,76 @@ TEST_CASE("the limited friction's contact counts, kept from step to step, agree 
     CHECK(check.wrong_mobilisation == 0);
   }
 }
+
+namespace {
+// Every sphere's position, velocity and spin, and every pair row's normal and tangential force,
+// of two runs compared bit for bit (the same scene: the same order of spheres and rows).
+std::size_t count_differences(Simulation& a, Simulation& b) {
+  std::size_t differ = 0;
+  auto& pa = a.particles();
+  auto& pb = b.particles();
+  if (pa.size() != pb.size() || a.pairs().size() != b.pairs().size()) return ~std::size_t{0};
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    differ += pa.position[i] != pb.position[i] || pa.velocity[i] != pb.velocity[i] ||
+              pa.angular_velocity[i] != pb.angular_velocity[i];
+  for (std::size_t c = 0; c < a.pairs().size(); ++c)
+    differ += a.pairs().fn_contact[c] != b.pairs().fn_contact[c] || a.pairs().ft[c] != b.pairs().ft[c];
+  return differ;
+}
+}  // namespace
+
+TEST_CASE("friction/viscous_coulomb computing the elastic and damping laws in its own pass gives the three passes' "
+          "results bit for bit",
+          "[laws][friction][absorb]") {
+  struct Case {
+    std::string label, yaml;
+    int threads, friction_law;
+    std::vector<std::string> overrides;
+  };
+  const std::vector<Case> cases = {
+      // one thread: the friction runs over its kept list of rows in overlap
+      {"squeezed gas, 500 spheres, 1 thread", squeezed_gas(500, 0.016), 1, 2, {}},
+      // two threads on more than 4096 rows: every row of each thread's share
+      {"squeezed gas, 2400 spheres, 2 threads", squeezed_gas(2400, 0.025), 2, 2, {}},
+      {"squeezed gas, explicit viscous update", squeezed_gas(500, 0.016), 1, 2,
+       {"interactions.2.viscous_update=explicit"}},
+      // a capillary law between the damping and the friction, bridges across gaps
+      {"bridged cluster", lattice_scene("limited", "half_step"), 1, 3, {}},
+  };
+  for (const auto& k : cases) {
+    INFO(k.label);
+    RunOptions options;
+    options.threads = k.threads;
+    auto fused = testing::make_sim(k.yaml, k.overrides, options);
+    auto apart_overrides = k.overrides;
+    apart_overrides.push_back(fmt::format("interactions.{}.absorb=false", k.friction_law));
+    auto apart = testing::make_sim(k.yaml, apart_overrides, options);
+    std::size_t differ = 0, made = 0;
+    for (int s = 0; s < 2000; ++s) {
+      (*fused)->step();
+      (*apart)->step();
+      made += (*fused)->pairs().made.size();
+      if (s % 100 == 99) differ += count_differences(**fused, **apart);
+    }
+    CHECK((*fused)->law_absorbed(0));
+    CHECK((*fused)->law_absorbed(1));
+    CHECK_FALSE((*apart)->law_absorbed(0));
+    CHECK_FALSE((*apart)->law_absorbed(1));
+    if (k.friction_law == 2) CHECK(made > 50);  // contacts came and went under the fused pass
+    else CHECK(std::count_if((*fused)->pairs().fn_cohesion.begin(), (*fused)->pairs().fn_cohesion.end(),
+                             [](double f) { return f < 0; }) > 300);  // the bridges pull
+    CHECK(differ == 0);
+  }
+}
+
+TEST_CASE("friction/viscous_coulomb absorbs only the laws whose pair-table work it reproduces", "[laws][friction][absorb]") {
+  const std::string yaml = squeezed_gas(500, 0.016);
+  auto absorbed = [&](const std::vector<std::string>& overrides) {
+    auto t = testing::make_sim(yaml, overrides);
+    return std::pair{(*t)->law_absorbed(0), (*t)->law_absorbed(1)};
+  };
+  CHECK(absorbed({}) == std::pair{true, true});
+  CHECK(absorbed({"interactions.1.clip=true"}) == std::pair{false, false});     // a clipped dashpot
+  CHECK(absorbed({"interactions.0.between=[glass, glass]"}) == std::pair{false, false});  // a material filter
+  CHECK(absorbed({"interactions.2.absorb=false"}) == std::pair{false, false});
+}

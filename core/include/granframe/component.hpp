@@ -192,6 +192,24 @@ class Interaction : public Component {
   virtual double bridge_rupture_distance(double volume, double ri, double rj) const { return -1.0; }
   virtual void compute(Context& ctx, ContactBatch& batch) = 0;
 
+  // What this law's compute() does to fn_contact on the pair table, for a later law that may do
+  // that work in its own pass (absorb): a linear spring, fn_contact -= coefficient min(gap, 0); a
+  // linear dashpot, fn_contact += gap < 0 ? (-coefficient sqrt(m)) (v . n) : 0 (m the reduced
+  // mass, v . n the gap's rate); `none`: it neither reads nor writes fn_contact (a capillary
+  // law). `other` (the default): anything else, which no law may absorb or look past. A law
+  // that says spring or dashpot promises that this is all its compute() does on the pair table.
+  struct NormalForm {
+    enum Kind { other, none, spring, dashpot } kind = other;
+    double coefficient = 0;
+  };
+  virtual NormalForm normal_form() const { return {}; }
+  // Asked before every interaction phase: which of the laws before this one in the stack
+  // (`earlier`, in stack order; bit k for earlier[k]) it computes in its own pass over the pair
+  // table this step, from their normal_form(). The kernel skips their compute() on the pair
+  // table (on the wall table they run as usual). One pass instead of three saves re-reading the
+  // contact columns (docs/performance.md, eighth round). Default: none.
+  virtual std::uint64_t absorb(const Context& ctx, std::span<Interaction* const> earlier) { return 0; }
+
   // Set by the kernel from the common keys `between:` and `walls:`.
   bool acts_on_walls = true;
   // material_filter[mi * n_materials + mj] != 0 when the law applies to that pair; empty = all.
