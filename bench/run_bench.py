@@ -287,18 +287,20 @@ def main():
     # What limits a target that is not met (the analysis behind it: docs/performance.md).
     limits = []
     if r_l1[0] > 0.5 or r_l2[0] > 0.5:
-        limits.append("- **granframe vs LAMMPS**: granframe makes about six passes per step over the contact table "
-                      "(geometry with the force reset, one per sub-law, the force scatter, events), where LAMMPS's `pair "
-                      "granular` makes one fused pass over its neighbour list. The square roots and divisions run "
+        limits.append("- **granframe vs LAMMPS**: granframe makes four passes per step over the contact table "
+                      "(geometry with the force reset; the friction law, which computes the elastic and damping laws "
+                      "before it in the same pass (`absorb`, eighth round); the force scatter; events), where LAMMPS's "
+                      "`pair granular` makes one fused pass over its neighbour list. The square roots and divisions run "
                       "vectorised (simd.hpp: AVX-512/AVX2 chosen at run time, the same bits at every level), the friction's "
-                      "contact counts are kept from step to step; what is left is the loads: perf puts the geometry's time "
-                      "on the reads of particle j's position, velocity and spin, and the scatter's on the additions to "
-                      "particle j's force, which one fused pass would make as well. Measured against the other candidates "
-                      "(docs/performance.md): running every pass chunk by chunk so that the columns stay in L2, or packing "
-                      "each sphere's position, velocity, spin and radius into one record, did not help (fourth round); the "
-                      "three dry sub-laws fused into one loop (a one-off patch with the same bits) saved 40 us of the "
-                      "~640 us step, 6 % (seventh round). The last ratio row shows what the default friction's "
-                      "stabilisation costs against the peer's arithmetic.")
+                      "contact counts are kept from step to step; what is left is the loads: perf puts a quarter of the "
+                      "geometry's time on the reads of particle j's position (misses: the contact columns streamed by "
+                      "every pass, about 4 MB for 30 000 rows, evict the spheres from the 1 MB L2), and the scatter's on "
+                      "the additions to particle j's force, which one fused pass would make as well. Measured against the "
+                      "other candidates (docs/performance.md): running every pass chunk by chunk so that the columns stay "
+                      "in L2, or packing each sphere's position, velocity, spin and radius into one record, did not help "
+                      "(fourth round); the scatter carrying sphere i's sum in registers without a branch, or without any "
+                      "branch, and the geometry without its force reset did not either (eighth round). The last ratio row "
+                      "shows what the default friction's stabilisation costs against the peer's arithmetic.")
     if r_s[0] < 1.8 or r_sw[0] < 1.8:
         if load_start < 0.5 * (os.cpu_count() or 1):
             limits.append("- **2 threads**: every loop is parallel and follows one split of the spheres and of the pair "
