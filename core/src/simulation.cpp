@@ -1422,7 +1422,13 @@ std::string Simulation::schedule_text() const {
     if (ph == Phase::pre_force) who.insert(who.begin(), "(kernel) clear forces");
     if (ph == Phase::interaction) {
       who.push_back("(kernel) contact geometry");
-      for (auto* l : interactions_) who.push_back(l->type() + (l->acts_on_walls ? " [pairs, walls]" : " [pairs]"));
+      for (std::size_t l = 0; l < interactions_.size(); ++l) {
+        const Interaction* law = interactions_[l];
+        std::string pairs = "pairs";
+        for (std::size_t m = l + 1; m < absorbs_.size(); ++m)  // absorbed: computed in a later law's pass
+          if (absorbs_[m] >> l & 1) pairs = "pairs in " + interactions_[m]->type() + "'s pass";
+        who.push_back(law->type() + " [" + pairs + (law->acts_on_walls ? ", walls]" : "]"));
+      }
       who.push_back("(kernel) forces and torques to particles and walls");
     }
     if (ph == Phase::contact_events) who.insert(who.begin(), "(kernel) detect made/broken contacts");

@@ -289,6 +289,12 @@ TEST_CASE("friction/viscous_coulomb absorbs only the laws whose pair-table work 
     return std::pair{(*t)->law_absorbed(0), (*t)->law_absorbed(1)};
   };
   CHECK(absorbed({}) == std::pair{true, true});
+  {  // granframe check's schedule says where the absorbed laws' pair rows are computed
+    auto t = testing::make_sim(yaml);
+    const std::string schedule = (*t)->schedule_text();
+    CHECK(schedule.find("elastic/linear [pairs in friction/viscous_coulomb's pass, walls]") != std::string::npos);
+    CHECK(schedule.find("damping/normal_viscous [pairs in friction/viscous_coulomb's pass, walls]") != std::string::npos);
+  }
   CHECK(absorbed({"interactions.1.clip=true"}) == std::pair{false, false});     // a clipped dashpot
   CHECK(absorbed({"interactions.0.between=[glass, glass]"}) == std::pair{false, false});  // a material filter
   CHECK(absorbed({"interactions.2.absorb=false"}) == std::pair{false, false});
