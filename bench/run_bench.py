@@ -325,10 +325,12 @@ def main():
                           "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one, which every pass pays for (geometry, damping, assembly: about 150 us of the step); the "
+                      "dry one, which every pass pays for (geometry, friction, assembly: about 130 us of the step); the "
                       "capillary law adds about 125 us (an exponential per step for each of the ~13 000 bridges across a gap, "
                       "now in a loop of independent calls: docs/performance.md, sixth round), the neighbour check and its "
-                      "rebuilds about 20 us more than dry (the wet packing closes up: 6 builds against 1).")
+                      "rebuilds about 20 us more than dry (the wet packing closes up: 6 builds against 1). The friction's "
+                      "absorption of the elastic and damping passes (eighth round) took about 30 us out of both steps, a "
+                      "larger share of the dry one: the ratio went from 1.43-1.56 to 1.49-1.54.")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         tls = [s[5] for s in scaling]
         limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
