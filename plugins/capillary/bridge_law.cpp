@@ -77,7 +77,10 @@ double BridgeLaw::range(const Context& ctx) const {
   // patterns do as integers, so an integer maximum, which vectorises (simd.hpp), finds the
   // largest volume exactly; negative volumes come out below 0 and are ignored, as before. A
   // result that is not a finite volume (a NaN somewhere) is re-derived by the plain loop.
-  const auto volume = ctx.pairs.state(volume_slot_);
+  const ContactTable& t = ctx.pairs;
+  if (ranged_generation_ == t.generation() && ranged_version_ == t.state_version(volume_slot_))
+    return ranged_volume_ > 0 ? rupture_bound(ranged_volume_) : 0.0;  // no volume written since
+  const auto volume = t.state(volume_slot_);
   const double* values = volume.data();
   const std::size_t n = volume.size();
   std::int64_t top = 0;
@@ -94,6 +97,9 @@ double BridgeLaw::range(const Context& ctx) const {
     vmax = 0;
     for (double v : volume) vmax = std::max(vmax, v);
   }
+  ranged_generation_ = t.generation();
+  ranged_version_ = t.state_version(volume_slot_);
+  ranged_volume_ = vmax;
   return vmax > 0 ? rupture_bound(vmax) : 0.0;
 }
 

@@ -9,6 +9,7 @@
 #include <bit>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace granframe::capillary {
@@ -59,6 +60,11 @@ class BridgeLaw : public Interaction {
   int volume_slot_ = -1;
   int cached_volume_slot_ = -1, force_slot_ = -1, decay_slot_ = -1, rupture_slot_ = -1;
   mutable bool liquid_checked_ = false;
+  // The pair table's generation and the volume column's version at the last shape check
+  // (compute_bridges) and at the last largest-volume scan (range, with its result).
+  std::uint64_t checked_generation_ = ~std::uint64_t{0}, checked_version_ = 0;
+  mutable std::uint64_t ranged_generation_ = ~std::uint64_t{0}, ranged_version_ = 0;
+  mutable double ranged_volume_ = 0;
 };
 
 template <class Law>
@@ -66,7 +72,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
   if (b.walls) return;  // no bridges with walls (setup refuses walls: true)
   ContactTable& t = b.table;
   const auto& radius = ctx.particles.radius;
-  const auto volume = t.state(volume_slot_);
+  const auto volume = std::as_const(t).state(volume_slot_);
   auto attract = [&](std::ptrdiff_t c, const BridgeShape& s) {
     const double gap = t.gap[c];
     if (gap > s.rupture) return;  // ruptured: left inactive, the liquid takes the volume back
@@ -79,7 +85,14 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
     if (cache_stale_) {  // a stage changed a parameter: every shape is recomputed once
       std::fill(cached_volume.begin(), cached_volume.end(), 0.0);
       cache_stale_ = false;
+      checked_generation_ = ~std::uint64_t{0};
     }
+    // The shapes are those of the volumes of the last check while no one took the volume column
+    // for writing and the rows stayed the same: then no block needs its check (a pass over two
+    // columns, 16 bytes a row, at every step).
+    const bool volumes_checked = checked_generation_ == t.generation() && checked_version_ == t.state_version(volume_slot_);
+    checked_generation_ = t.generation();
+    checked_version_ = t.state_version(volume_slot_);
     // Each bridge writes only its own row (and shape_of / attraction are pure): parallel over the
     // table, with the same numbers for any thread count.
     if (material_filter.empty()) {
@@ -116,7 +129,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
           // compiled for the widest vector level: as a loop of double compares it stayed scalar
           // and was a third of this law's time.
           std::int64_t stale = 0;
-          simd::run(level, [&] {
+          if (!volumes_checked) simd::run(level, [&] {
             std::int64_t any = 0;
             for (std::size_t k = 0; k < m; ++k) {
               const auto v = std::bit_cast<std::int64_t>(vol[block + k]), w = std::bit_cast<std::int64_t>(cv[block + k]);

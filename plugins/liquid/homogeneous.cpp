@@ -10,13 +10,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace granframe::liquid {
 
 Budget measure(const Context& ctx) {
   Budget b;
   if (int s = ctx.pairs.find_state(kBridgeVolume); s >= 0)
-    for (double v : ctx.pairs.state(s))
+    for (double v : std::as_const(ctx.pairs).state(s))
       if (v > 0) {
         b.bridges += v;
         ++b.n_bridges;
@@ -299,6 +300,10 @@ void Homogeneous::distribute(Context& ctx) {
 void Homogeneous::rupture_bridges(Context& ctx) {
   ContactTable& t = ctx.pairs;
   if (t.broken.empty()) return;
+  // The column is taken for writing (ContactTable::state_version, which the capillary law's
+  // cached shapes follow) only when a bridge did rupture: most broken contacts are dry.
+  const auto seen = std::as_const(t).state(volume_slot_);
+  if (std::none_of(t.broken.begin(), t.broken.end(), [&](std::size_t c) { return seen[c] > 0; })) return;
   auto volume = t.state(volume_slot_);
   auto film = ctx.particles.field(film_slot_);
   const auto& radius = ctx.particles.radius;
@@ -374,7 +379,9 @@ void Homogeneous::rupture_bridges(Context& ctx) {
 void Homogeneous::form_bridges(Context& ctx) {
   ContactTable& t = ctx.pairs;
   if (t.made.empty()) return;
-  auto volume = t.state(volume_slot_);
+  // Read-only until a bridge forms (most contacts made in a wet packing already hold one): the
+  // column is taken for writing only then (ContactTable::state_version).
+  const auto volume = std::as_const(t).state(volume_slot_);
   auto film = ctx.particles.field(film_slot_);
   const auto& material = ctx.particles.material;
   // A contact made this step with no bridge yet, touching, between wettable materials, where
@@ -392,10 +399,11 @@ void Homogeneous::form_bridges(Context& ctx) {
     }
   }
   if (touched_.empty()) return;
+  auto formed = t.state(volume_slot_);  // eligible(c) reads row c only, which no earlier row writes
   for (std::size_t c : t.made) {
     if (!eligible(c)) continue;
     const Index i = t.i[c], j = t.j[c];
-    volume[c] = film[i] / new_contacts_[i] + film[j] / new_contacts_[j];
+    formed[c] = film[i] / new_contacts_[i] + film[j] / new_contacts_[j];
     ++formations_;
   }
   for (Index s : touched_) {

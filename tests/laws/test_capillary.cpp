@@ -219,6 +219,49 @@ run: {{steps: 1}}
   CHECK(run(true) == run(false));
 }
 
+TEST_CASE("a bridge volume written between steps reaches the cached shapes and the range", "[laws][capillary]") {
+  // The law keeps the bridges' shapes and its largest volume while no one takes the volume
+  // column for writing (ContactTable::state_version): a volume written through state() between
+  // two steps must reach the force at the next step, as with the shapes recomputed every step.
+  auto run = [](bool cache) {
+    auto t = testing::make_sim(fmt::format(R"(
+granframe: 1
+materials: {{glass: {{density: 2700}}}}
+particles:
+  - add: {{position: [0, 0, 0], radius: 0.0005}}
+  - add: {{position: [0.00105, 0, 0], radius: 0.0005}}
+integrator: {{type: velocity_verlet, dt: 1.0e-6}}
+interactions:
+  - {{type: elastic/linear, kn: 1000}}
+  - {{type: capillary/richefeu, kappa: 0.4, cache_shape: {}}}
+liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12}}
+run: {{steps: 1}}
+)", cache ? "true" : "false"));
+    auto& sim = **t;
+    auto* law = dynamic_cast<Interaction*>(sim.component("capillary/richefeu"));
+    std::vector<double> f, range;
+    for (int s = 0; s < 600; ++s) {
+      if (s == 200 || s == 400) {  // the bridge's volume grown by a component between two steps
+        const int slot = sim.pairs().find_state("bridge_volume");
+        sim.pairs().state(slot)[0] = s == 200 ? 8e-12 : 27e-12;
+      }
+      sim.step();
+      f.push_back(sim.pairs().fn_cohesion[0]);
+      range.push_back(law->range(sim.context()));
+    }
+    return std::pair{f, range};
+  };
+  const auto [cached, cached_range] = run(true);
+  const auto [fresh, fresh_range] = run(false);
+  CHECK(cached == fresh);
+  CHECK(cached_range == fresh_range);
+  // the range follows the largest volume: (1 + theta/2) V^(1/3), theta = 0
+  CHECK(cached_range[199] == Approx(std::cbrt(1e-12)).epsilon(1e-12));
+  CHECK(cached_range[200] == Approx(std::cbrt(8e-12)).epsilon(1e-12));
+  CHECK(cached_range[400] == Approx(std::cbrt(27e-12)).epsilon(1e-12));
+  CHECK(cached[200] != cached[199]);  // the force changed with the volume
+}
+
 TEST_CASE("capillary and liquid refuse scenes that cannot work", "[laws][capillary][errors]") {
   const std::string head = R"(
 granframe: 1

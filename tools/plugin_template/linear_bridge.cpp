@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -44,7 +45,7 @@ class LinearBridge final : public granframe::Interaction {
       throw granframe::UsageError(type() + ": capillary bridges need a liquid component, e.g. "
                                   "`liquid: {type: liquid/homogeneous, bridge_volume: 1.0e-12}`");
     double largest = 0;
-    for (double v : ctx.pairs.state(volume_slot_)) largest = std::max(largest, v);
+    for (double v : std::as_const(ctx.pairs).state(volume_slot_)) largest = std::max(largest, v);
     return rupture_gap(largest);
   }
   // Tells the liquid which pairs a bridge of this volume can span (it must grow with volume).
@@ -54,7 +55,7 @@ class LinearBridge final : public granframe::Interaction {
   void compute(granframe::Context& ctx, granframe::ContactBatch& b) override {
     if (b.walls) return;
     granframe::ContactTable& t = b.table;
-    const auto volume = t.state(volume_slot_);
+    const auto volume = std::as_const(t).state(volume_slot_);
     const auto& radius = ctx.particles.radius;
     for (std::size_t c = b.begin; c < b.end; ++c) {
       if (!(volume[c] > 0.0) || !applies(ctx, b, c)) continue;

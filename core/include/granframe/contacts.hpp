@@ -27,6 +27,7 @@ struct StateColumn {
   std::string name;
   double initial = 0.0;
   std::vector<double> values;
+  std::uint64_t version = 0;  // counts the times the column was taken for writing (state())
 };
 
 class ContactTable {
@@ -77,10 +78,21 @@ class ContactTable {
   // --- state columns -------------------------------------------------------------------
   int register_state(const std::string& name, double initial = 0.0);  // or return existing
   int find_state(const std::string& name) const;                      // -1 if absent
-  std::span<double> state(int slot) { return state_[slot].values; }
+  // Taking a column for writing counts as changing it (state_version): a law that derives data
+  // from a column and keeps it (the capillary law's bridge shapes, from bridge_volume) compares
+  // the version, with generation(), instead of the column. Read through a const table
+  // (std::as_const) so as not to count; take the span when writing, in the step that writes.
+  std::span<double> state(int slot) {
+    ++state_[slot].version;
+    return state_[slot].values;
+  }
   std::span<const double> state(int slot) const { return state_[slot].values; }
+  std::uint64_t state_version(int slot) const { return state_[slot].version; }
   const std::vector<StateColumn>& states() const { return state_; }
-  std::vector<StateColumn>& states() { return state_; }
+  std::vector<StateColumn>& states() {
+    for (auto& column : state_) ++column.version;
+    return state_;
+  }
 
   // Replaces the pair set by `candidates` (any order), keeping the state of pairs already
   // present (matched by global ids). A pair that is active but absent from `candidates` is
