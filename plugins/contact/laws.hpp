@@ -1,8 +1,6 @@
 // The contact plugin's laws (private to this plugin).
 #pragma once
 #include <granframe/plugin.hpp>
-#include <cstdint>
-#include <vector>
 
 namespace granframe::contact {
 
@@ -32,11 +30,6 @@ class NormalViscous final : public Interaction {
  private:
   double alpha_ = 0, kn_ = 0;
   bool clip_ = false;
-  // -2 alpha_n sqrt(kn m) per pair row, kept while the pair table's rows, and so their reduced
-  // masses (contacts.hpp), stay the same: its square root was most of the law's time.
-  std::vector<double> row_factor_;
-  std::uint64_t factor_generation_ = ~std::uint64_t{0};
-  double factor_coef_ = 0;
 };
 
 }  // namespace granframe::contact

@@ -52,44 +52,19 @@ void NormalViscous::compute(Context& ctx, ContactBatch& b) {
     // select (not a branch the predictor loses for a third of a dense packing's candidates)
     // keeps the pairs out of contact at exactly their force.
     // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
-    // fd = (-coef sqrt(m)) gap_rate, the product in the order the expression
-    // -coef * sqrt(m) * gap_rate evaluates: the same bits with the factor kept per row.
-    const double* __restrict factor = reduced_mass;
-    if (!b.walls) {
-      if (factor_generation_ != t.generation() || factor_coef_ != coef || row_factor_.size() != t.size()) {
-        row_factor_.resize(t.size());
-        double* __restrict k = row_factor_.data();
-        simd::for_ranges(0, t.size(), 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
-          for (std::size_t c = first; c < last; ++c) k[c] = -coef * std::sqrt(reduced_mass[c]);
-        });
-        factor_generation_ = t.generation();
-        factor_coef_ = coef;
-      }
-      factor = row_factor_.data();
-    }
-    const bool kept = !b.walls;
     simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
       const double* __restrict g = gap;
       const double* __restrict nrm = normal;
       const double* __restrict rv = rel_v;
-      const double* __restrict k = factor;
+      const double* __restrict mass = reduced_mass;
       double* __restrict f = fn;
-      if (kept)
-        for (std::size_t c = first; c < last; ++c) {
-          const double* n = nrm + 3 * c;
-          const double* v = rv + 3 * c;
-          const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-          const double fd = k[c] * gap_rate;
-          f[c] += g[c] < 0.0 ? fd : 0.0;
-        }
-      else
-        for (std::size_t c = first; c < last; ++c) {  // walls: few rows, masses read as they are
-          const double* n = nrm + 3 * c;
-          const double* v = rv + 3 * c;
-          const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-          const double fd = -coef * std::sqrt(k[c]) * gap_rate;
-          f[c] += g[c] < 0.0 ? fd : 0.0;
-        }
+      for (std::size_t c = first; c < last; ++c) {
+        const double* n = nrm + 3 * c;
+        const double* v = rv + 3 * c;
+        const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+        const double fd = -coef * std::sqrt(mass[c]) * gap_rate;
+        f[c] += g[c] < 0.0 ? fd : 0.0;
+      }
     });
     return;
   }

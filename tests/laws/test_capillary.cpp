@@ -194,21 +194,29 @@ run: {steps: 1}
   CHECK(law->bridge_rupture_distance(1e-12, 0.0005, 0.0005) == Approx(1.1e-4).epsilon(1e-14));
 }
 
-TEST_CASE("the cached bridge shape gives the same forces as recomputing it", "[laws][capillary]") {
-  auto run = [](bool cache) {
-    auto t = testing::make_sim(fmt::format(R"(
+namespace {
+// Two spheres bridged by a 1e-12 m^3 bridge (`particles`: the scene's particle list), the
+// richefeu law with its shapes cached or recomputed every step.
+std::string bridged_pair(const std::string& particles, bool cache) {
+  return fmt::format(R"(
 granframe: 1
 materials: {{glass: {{density: 2700}}}}
 particles:
-  - add: {{position: [0, 0, 0], radius: 0.0005, velocity: [-0.01, 0, 0]}}
-  - add: {{position: [0.00125, 0, 0], radius: 0.00075, velocity: [0.02, 0, 0]}}
-integrator: {{type: velocity_verlet, dt: 1.0e-6}}
+{}integrator: {{type: velocity_verlet, dt: 1.0e-6}}
 interactions:
   - {{type: elastic/linear, kn: 1000}}
   - {{type: capillary/richefeu, kappa: 0.4, cache_shape: {}}}
 liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12}}
 run: {{steps: 1}}
-)", cache ? "true" : "false"));
+)", particles, cache ? "true" : "false");
+}
+}  // namespace
+
+TEST_CASE("the cached bridge shape gives the same forces as recomputing it", "[laws][capillary]") {
+  auto run = [](bool cache) {
+    auto t = testing::make_sim(bridged_pair("  - add: {position: [0, 0, 0], radius: 0.0005, velocity: [-0.01, 0, 0]}\n"
+                                            "  - add: {position: [0.00125, 0, 0], radius: 0.00075, velocity: [0.02, 0, 0]}\n",
+                                            cache));
     std::vector<double> f;
     for (int s = 0; s < 3000; ++s) {
       t->sim->step();
@@ -224,19 +232,9 @@ TEST_CASE("a bridge volume written between steps reaches the cached shapes and t
   // column for writing (ContactTable::state_version): a volume written through state() between
   // two steps must reach the force at the next step, as with the shapes recomputed every step.
   auto run = [](bool cache) {
-    auto t = testing::make_sim(fmt::format(R"(
-granframe: 1
-materials: {{glass: {{density: 2700}}}}
-particles:
-  - add: {{position: [0, 0, 0], radius: 0.0005}}
-  - add: {{position: [0.00105, 0, 0], radius: 0.0005}}
-integrator: {{type: velocity_verlet, dt: 1.0e-6}}
-interactions:
-  - {{type: elastic/linear, kn: 1000}}
-  - {{type: capillary/richefeu, kappa: 0.4, cache_shape: {}}}
-liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12}}
-run: {{steps: 1}}
-)", cache ? "true" : "false"));
+    auto t = testing::make_sim(bridged_pair("  - add: {position: [0, 0, 0], radius: 0.0005}\n"
+                                            "  - add: {position: [0.00105, 0, 0], radius: 0.0005}\n",
+                                            cache));
     auto& sim = **t;
     auto* law = dynamic_cast<Interaction*>(sim.component("capillary/richefeu"));
     std::vector<double> f, range;
