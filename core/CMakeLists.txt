@@ -23,6 +23,8 @@ if(GRANFRAME_NATIVE)
 endif()
 
 # Version and build fingerprint: a plugin compiled against another kernel is refused.
+# The plugin ABI: bumped whenever a change to the SDK headers breaks binary compatibility.
+set(GRANFRAME_ABI_VERSION 4)
 string(TIMESTAMP GRANFRAME_BUILD_DATE "%Y-%m-%d" UTC)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/include/granframe/version.hpp @ONLY)

@@ -79,7 +79,7 @@ class ViscousCoulomb final : public Interaction {
     absorb_ = p.boolean("absorb");
   }
 
-  // The stack before it may be one linear spring and one linear dashpot after it, besides laws
+  // The stack before it may be one linear spring followed by one linear dashpot, besides laws
   // that leave fn_contact alone (capillary): then fn_contact is 0 before the spring, and this
   // law computes both in its loop, in their order and with their expressions (normal_form),
   // instead of reading fn_contact after their two passes. Walls: they run as usual.
