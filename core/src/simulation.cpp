@@ -1,6 +1,7 @@
 // The step loop: phases in the published order, stages with their end conditions, observer
 // triggers, series, progress and the results file. No physics lives here.
 #include "simulation.hpp"
+#include "pair_geometry.hpp"
 
 #include <granframe/simd.hpp>
 
@@ -49,6 +50,10 @@ void register_builtin_components(Registry& registry) {
 }
 
 namespace {
+using pair_geometry::GhostCursor;
+using pair_geometry::row_geometry;
+using pair_geometry::RowOutputs;
+using pair_geometry::store_row_geometry;
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -95,49 +100,6 @@ std::size_t prefetch_rows(int forced, std::size_t spheres, std::size_t bytes_per
   return spheres * bytes_per_sphere > l2_bytes() ? kPrefetchRows : 0;
 }
 
-// One pair row's geometry from the separation d = x_j - x_i (image shift included), the radii,
-// dv = v_j - v_i and both spins: the gap, the unit normal n = d/|d| and the relative velocity
-// of j's surface at the contact point, v_j + w_j x b_j - v_i - w_i x b_i with
-// b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n, i.e. dv - s x n with s = (rj + gap/2) w_j +
-// (ri + gap/2) w_i. One definition for the per-row loop and the block kernel, which must agree.
-struct RowGeometry {
-  double gap, nx, ny, nz, rx, ry, rz;
-};
-inline RowGeometry row_geometry(double dx, double dy, double dz, double ri, double rj, double dvx, double dvy, double dvz,
-                                double wix, double wiy, double wiz, double wjx, double wjy, double wjz) {
-  RowGeometry r;
-  const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-  r.gap = dist - ri - rj;
-  const double inv_dist = 1.0 / dist;
-  r.nx = dx * inv_dist;
-  r.ny = dy * inv_dist;
-  r.nz = dz * inv_dist;
-  const double bi = ri + 0.5 * r.gap, bj = rj + 0.5 * r.gap;
-  const double sx = bj * wjx + bi * wix, sy = bj * wjy + bi * wiy, sz = bj * wjz + bi * wiz;
-  r.rx = dvx - (sy * r.nz - sz * r.ny);
-  r.ry = dvy - (sz * r.nx - sx * r.nz);
-  r.rz = dvz - (sx * r.ny - sy * r.nx);
-  return r;
-}
-struct RowOutputs {
-  double* gap;
-  std::uint8_t* active;
-  double *normal, *rel_v, *fn_contact, *fn_cohesion, *ft;
-};
-inline void store_row_geometry(std::size_t c, const RowGeometry& r, const RowOutputs& out) {
-  double* __restrict gap = out.gap;
-  std::uint8_t* __restrict active = out.active;
-  double* __restrict normal = out.normal;
-  double* __restrict rel_v = out.rel_v;
-  gap[c] = r.gap;
-  active[c] = r.gap < 0;
-  normal[3 * c] = r.nx;
-  normal[3 * c + 1] = r.ny;
-  normal[3 * c + 2] = r.nz;
-  rel_v[3 * c] = r.rx;
-  rel_v[3 * c + 1] = r.ry;
-  rel_v[3 * c + 2] = r.rz;
-}
 }  // namespace
 
 std::atomic<int>& Simulation::interrupt_flag() {
@@ -441,11 +403,6 @@ void Simulation::compute_geometry(ContactTable& t) {
     // loop). `ghost`: where a row names another share's sphere j (several threads), j's position,
     // velocity and spin come from the packed copy its owner made (its ghost record,
     // plan_assembly), taken in row order through the cursor.
-    struct GhostCursor {
-      const std::uint32_t *row, *ghost;  // per outgoing row of the share: row, ghost record
-      std::uint32_t at, end;
-      const double* copy;  // 9 per ghost record: x, v, w
-    };
     // Rows ahead whose sphere j is prefetched: position, velocity, spin, radius (80 B a sphere).
     const std::size_t ahead = prefetch_rows(options_.prefetch, p.size(), 80);
     // [own_begin, own_end): the spheres of the block's share, the only ones prefetched (another
@@ -497,11 +454,16 @@ void Simulation::compute_geometry(ContactTable& t) {
       std::fill(o.fn_cohesion + b, o.fn_cohesion + e, 0.0);
       std::fill(o.ft + 3 * b, o.ft + 3 * e, 0.0);
     };
+    // At AVX-512, the rows eight at a time in registers (pair_geometry_avx512.cpp), without the
+    // staging: faster at every N measured, prefetching or not (docs/performance.md, ninth round).
+    const bool vector_rows = level == simd::Level::avx512;
+    const pair_geometry::RowInputs in{x, v, w, radius, ti, tj, shift, Lx, Ly, Lz};
     const int shares = static_cast<int>(share_sphere_.size()) - 1;
     if (shares <= 1 || planned_generation_ != t.generation()) {
       const std::size_t spheres = p.size();
       simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) {
-        if (ahead) block.template operator()<true>(b, e, nullptr, 0, spheres);
+        if (vector_rows) pair_geometry::rows_avx512(in, out, b, e, nullptr);
+        else if (ahead) block.template operator()<true>(b, e, nullptr, 0, spheres);
         else block.template operator()<false>(b, e, nullptr, 0, spheres);
       });
       return;
@@ -532,6 +494,10 @@ void Simulation::compute_geometry(ContactTable& t) {
         for (std::size_t b = share_row_[k]; b < share_row_[k + 1]; b += simd::kBlock) {
           const std::size_t e = std::min(share_row_[k + 1], b + simd::kBlock);
           const std::size_t own_begin = share_sphere_[k], own_end = share_sphere_[k + 1];
+          if (vector_rows) {
+            pair_geometry::rows_avx512(in, out, b, e, &cursor);
+            continue;
+          }
           simd::run(level, [&] {
             if (ahead) block.template operator()<true>(b, e, &cursor, own_begin, own_end);
             else block.template operator()<false>(b, e, &cursor, own_begin, own_end);

@@ -3,6 +3,7 @@
 // stays stable when the paper's gamma_t dt / mt exceeds 2 (docs/laws.md).
 #include <granframe/plugin.hpp>
 #include <granframe/simd.hpp>
+#include <granframe/simd_rows.hpp>
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -180,17 +181,26 @@ class ViscousCoulomb final : public Interaction {
       // of overlap) keep the 0 the kernel wrote, which is also what the two laws leave there.
       auto slide_rows = [&]<bool Limited, bool Fused>(std::size_t first, std::size_t last, const std::uint32_t* list) {
         const auto& shares = list ? list_positions : t.thread_rows;
+        const bool wide = simd::level() == simd::Level::avx512;  // normal and rel_v by simd_rows.hpp
         simd::for_shares(simd::level(), first, last, 4096, shares, [=](std::size_t b, std::size_t e) {
           constexpr std::size_t B = simd::kBlock;
           double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B], g[B], mass[B];
           double in_contact[B];  // 1 or 0: a double select vectorises with the doubles
           const std::size_t m = e - b;
+          if (wide) {
+            simd::gather_rows3_avx512(normal, list, b, m, n);
+            simd::gather_rows3_avx512(rel_v, list, b, m, v);
+          } else {
+            for (std::size_t k = 0; k < m; ++k) {
+              const std::size_t c = list ? list[b + k] : b + k;
+              for (int a = 0; a < 3; ++a) {
+                n[a][k] = normal[3 * c + a];
+                v[a][k] = rel_v[3 * c + a];
+              }
+            }
+          }
           for (std::size_t k = 0; k < m; ++k) {
             const std::size_t c = list ? list[b + k] : b + k;
-            for (int a = 0; a < 3; ++a) {
-              n[a][k] = normal[3 * c + a];
-              v[a][k] = rel_v[3 * c + a];
-            }
             if constexpr (Fused) {
               g[k] = gap[c];
               mass[k] = reduced_mass[c];

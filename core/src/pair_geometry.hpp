@@ -1,0 +1,81 @@
+// A pair row's geometry (gap, unit normal, relative velocity at the contact point), shared by
+// the kernel's per-row loop, its staged block kernel and its AVX-512 kernel, which must agree bit
+// for bit (tests/unit/test_thread_determinism.cpp runs every level).
+#pragma once
+#include <granframe/types.hpp>
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+namespace granframe::pair_geometry {
+
+// One pair row's geometry from the separation d = x_j - x_i (image shift included), the radii,
+// dv = v_j - v_i and both spins: the gap, the unit normal n = d/|d| and the relative velocity
+// of j's surface at the contact point, v_j + w_j x b_j - v_i - w_i x b_i with
+// b_i = (ri + gap/2) n, b_j = -(rj + gap/2) n, i.e. dv - s x n with s = (rj + gap/2) w_j +
+// (ri + gap/2) w_i. One definition for the per-row loop and the block kernel, which must agree.
+struct RowGeometry {
+  double gap, nx, ny, nz, rx, ry, rz;
+};
+inline RowGeometry row_geometry(double dx, double dy, double dz, double ri, double rj, double dvx, double dvy, double dvz,
+                                double wix, double wiy, double wiz, double wjx, double wjy, double wjz) {
+  RowGeometry r;
+  const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+  r.gap = dist - ri - rj;
+  const double inv_dist = 1.0 / dist;
+  r.nx = dx * inv_dist;
+  r.ny = dy * inv_dist;
+  r.nz = dz * inv_dist;
+  const double bi = ri + 0.5 * r.gap, bj = rj + 0.5 * r.gap;
+  const double sx = bj * wjx + bi * wix, sy = bj * wjy + bi * wiy, sz = bj * wjz + bi * wiz;
+  r.rx = dvx - (sy * r.nz - sz * r.ny);
+  r.ry = dvy - (sz * r.nx - sx * r.nz);
+  r.rz = dvz - (sx * r.ny - sy * r.nx);
+  return r;
+}
+struct RowOutputs {
+  double* gap;
+  std::uint8_t* active;
+  double *normal, *rel_v, *fn_contact, *fn_cohesion, *ft;
+};
+inline void store_row_geometry(std::size_t c, const RowGeometry& r, const RowOutputs& out) {
+  double* __restrict gap = out.gap;
+  std::uint8_t* __restrict active = out.active;
+  double* __restrict normal = out.normal;
+  double* __restrict rel_v = out.rel_v;
+  gap[c] = r.gap;
+  active[c] = r.gap < 0;
+  normal[3 * c] = r.nx;
+  normal[3 * c + 1] = r.ny;
+  normal[3 * c + 2] = r.nz;
+  rel_v[3 * c] = r.rx;
+  rel_v[3 * c + 1] = r.ry;
+  rel_v[3 * c + 2] = r.rz;
+}
+// Where a row names another thread share's sphere j, its position, velocity and spin come from
+// the packed copy its owner made (its ghost record), taken in row order through this cursor.
+struct GhostCursor {
+  const std::uint32_t *row, *ghost;  // per outgoing row of the share: row, ghost record
+  std::uint32_t at, end;
+  const double* copy;  // 9 per ghost record: x, v, w
+};
+
+// What the geometry reads: the spheres' arrays (three doubles per sphere for x, v, w), the
+// table's rows and the periodic box lengths.
+struct RowInputs {
+  const double *x, *v, *w, *radius;
+  const Index *ti, *tj;
+  const std::array<std::int8_t, 3>* shift;
+  double Lx, Ly, Lz;
+};
+
+// Rows [b, e) of the pair table with AVX-512 instructions: eight rows at a time, each sphere's
+// three components loaded as one vector and transposed in registers, where the staged block
+// kernel moves every component through memory one by one (docs/performance.md, ninth round).
+// The same operations in the same order as row_geometry, lane by lane: the same bits. Clears
+// the rows' force slots as the block kernel does. Call only where simd::level() is avx512.
+void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost);
+
+}  // namespace granframe::pair_geometry

@@ -1,0 +1,143 @@
+// The pair geometry at AVX-512 (pair_geometry.hpp). Compiled for the baseline like the rest of
+// the kernel; only this function carries the AVX-512 target, and the kernel calls it only where
+// the CPU has it (simd::level()).
+#include "pair_geometry.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include <granframe/simd_rows.hpp>
+
+#if GRANFRAME_SIMD_ROWS
+// GCC 12 warns inside its own AVX-512 headers (their _mm512_undefined_* operands of the masked
+// forms) wherever they are inlined: a false positive, silenced for this file only.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#define GRANFRAME_AVX512_GEOMETRY 1
+#endif
+
+namespace granframe::pair_geometry {
+
+#if GRANFRAME_AVX512_GEOMETRY
+namespace {
+#define GF_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"), always_inline)) inline
+
+using simd::avx512::Lanes;
+using simd::avx512::load3;
+using simd::avx512::store_rows;
+using simd::avx512::transpose;
+
+// One row by row_geometry, for the rows after the last whole group of eight.
+GF_AVX512 void one_row(const RowInputs& in, const RowOutputs& out, std::size_t c, GhostCursor* ghost) {
+  const std::size_t i = in.ti[c], j = in.tj[c];
+  const double *xj = in.x + 3 * j, *vj = in.v + 3 * j, *wj = in.w + 3 * j;
+  if (ghost && ghost->at < ghost->end && ghost->row[ghost->at] == c) {
+    xj = ghost->copy + 9 * ghost->ghost[ghost->at++];
+    vj = xj + 3;
+    wj = xj + 6;
+  }
+  const double* xi = in.x + 3 * i;
+  double dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
+  const std::array<std::int8_t, 3> s = in.shift[c];
+  if (s[0] | s[1] | s[2]) {
+    dx += s[0] * in.Lx;
+    dy += s[1] * in.Ly;
+    dz += s[2] * in.Lz;
+  }
+  const double *vi = in.v + 3 * i, *wi = in.w + 3 * i;
+  store_row_geometry(c,
+                     row_geometry(dx, dy, dz, in.radius[i], in.radius[j], vj[0] - vi[0], vj[1] - vi[1], vj[2] - vi[2], wi[0],
+                                  wi[1], wi[2], wj[0], wj[1], wj[2]),
+                     out);
+}
+
+template <bool Ghosts>
+__attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInputs& in, const RowOutputs& out,
+                                                                     std::size_t b, std::size_t e, GhostCursor* ghost) {
+  const double* __restrict x = in.x;
+  const double* __restrict v = in.v;
+  const double* __restrict w = in.w;
+  const Index* __restrict ti = in.ti;
+  const Index* __restrict tj = in.tj;
+  const __m512d half = _mm512_set1_pd(0.5), one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
+  std::size_t c = b;
+  for (; c + 8 <= e; c += 8) {
+    // Sphere j's arrays, or its ghost record's (x, v, w contiguous) for another share's sphere.
+    const double *xj[8], *vj[8], *wj[8];
+    for (int k = 0; k < 8; ++k) {
+      const std::size_t j = tj[c + k];
+      xj[k] = x + 3 * j;
+      vj[k] = v + 3 * j;
+      wj[k] = w + 3 * j;
+      if constexpr (Ghosts)
+        if (ghost->at < ghost->end && ghost->row[ghost->at] == c + k) {
+          xj[k] = ghost->copy + 9 * ghost->ghost[ghost->at++];
+          vj[k] = xj[k] + 3;
+          wj[k] = xj[k] + 6;
+        }
+    }
+    __m256d r[8];
+    for (int k = 0; k < 8; ++k) r[k] = _mm256_sub_pd(load3(xj[k]), load3(x + 3 * ti[c + k]));
+    Lanes d = transpose(r);
+    for (int k = 0; k < 8; ++k) r[k] = _mm256_sub_pd(load3(vj[k]), load3(v + 3 * ti[c + k]));
+    const Lanes dv = transpose(r);
+    for (int k = 0; k < 8; ++k) r[k] = load3(w + 3 * ti[c + k]);
+    const Lanes wi = transpose(r);
+    for (int k = 0; k < 8; ++k) r[k] = load3(wj[k]);
+    const Lanes wsj = transpose(r);
+    // Rows across a periodic face (they come in runs: rare in a group) add their image shift.
+    std::uint64_t s3[3];
+    std::memcpy(s3, in.shift + c, sizeof s3);
+    if (s3[0] | s3[1] | s3[2]) {
+      alignas(64) double sx[8], sy[8], sz[8];
+      __mmask8 shifted = 0;
+      for (int k = 0; k < 8; ++k) {
+        const std::array<std::int8_t, 3> s = in.shift[c + k];
+        sx[k] = s[0] * in.Lx;
+        sy[k] = s[1] * in.Ly;
+        sz[k] = s[2] * in.Lz;
+        if (s[0] | s[1] | s[2]) shifted = static_cast<__mmask8>(shifted | (1u << k));
+      }
+      d.x = _mm512_mask_add_pd(d.x, shifted, d.x, _mm512_load_pd(sx));
+      d.y = _mm512_mask_add_pd(d.y, shifted, d.y, _mm512_load_pd(sy));
+      d.z = _mm512_mask_add_pd(d.z, shifted, d.z, _mm512_load_pd(sz));
+    }
+    const __m256i ii = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ti + c));
+    const __m256i jj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tj + c));
+    const __m512d ri = _mm512_i32gather_pd(ii, in.radius, 8), rj = _mm512_i32gather_pd(jj, in.radius, 8);
+    // row_geometry, lane by lane.
+    const __m512d dist = _mm512_sqrt_pd(
+        _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d.x, d.x), _mm512_mul_pd(d.y, d.y)), _mm512_mul_pd(d.z, d.z)));
+    const __m512d gap = _mm512_sub_pd(_mm512_sub_pd(dist, ri), rj);
+    const __m512d inv_dist = _mm512_div_pd(one, dist);
+    const __m512d nx = _mm512_mul_pd(d.x, inv_dist), ny = _mm512_mul_pd(d.y, inv_dist), nz = _mm512_mul_pd(d.z, inv_dist);
+    const __m512d bi = _mm512_add_pd(ri, _mm512_mul_pd(half, gap)), bj = _mm512_add_pd(rj, _mm512_mul_pd(half, gap));
+    const __m512d sx = _mm512_add_pd(_mm512_mul_pd(bj, wsj.x), _mm512_mul_pd(bi, wi.x));
+    const __m512d sy = _mm512_add_pd(_mm512_mul_pd(bj, wsj.y), _mm512_mul_pd(bi, wi.y));
+    const __m512d sz = _mm512_add_pd(_mm512_mul_pd(bj, wsj.z), _mm512_mul_pd(bi, wi.z));
+    const __m512d rx = _mm512_sub_pd(dv.x, _mm512_sub_pd(_mm512_mul_pd(sy, nz), _mm512_mul_pd(sz, ny)));
+    const __m512d ry = _mm512_sub_pd(dv.y, _mm512_sub_pd(_mm512_mul_pd(sz, nx), _mm512_mul_pd(sx, nz)));
+    const __m512d rz = _mm512_sub_pd(dv.z, _mm512_sub_pd(_mm512_mul_pd(sx, ny), _mm512_mul_pd(sy, nx)));
+    _mm512_storeu_pd(out.gap + c, gap);
+    // active = gap < 0, one byte per row (0 or 1; false for a NaN gap, as the scalar test).
+    const std::uint64_t active = _pdep_u64(_mm512_cmp_pd_mask(gap, zero, _CMP_LT_OQ), 0x0101010101010101ull);
+    std::memcpy(out.active + c, &active, 8);
+    store_rows(out.normal + 3 * c, {nx, ny, nz});
+    store_rows(out.rel_v + 3 * c, {rx, ry, rz});
+  }
+  for (; c < e; ++c) one_row(in, out, c, Ghosts ? ghost : nullptr);
+  std::fill(out.fn_contact + b, out.fn_contact + e, 0.0);
+  std::fill(out.fn_cohesion + b, out.fn_cohesion + e, 0.0);
+  std::fill(out.ft + 3 * b, out.ft + 3 * e, 0.0);
+}
+#undef GF_AVX512
+}  // namespace
+
+void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost) {
+  if (ghost) rows<true>(in, out, b, e, ghost);
+  else rows<false>(in, out, b, e, nullptr);
+}
+#else
+void rows_avx512(const RowInputs&, const RowOutputs&, std::size_t, std::size_t, GhostCursor*) {}
+#endif
+
+}  // namespace granframe::pair_geometry
