@@ -21,10 +21,16 @@ namespace granframe::pair_geometry {
 namespace {
 #define GF_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"), always_inline)) inline
 
+using simd::avx512::deinterleave;
 using simd::avx512::Lanes;
 using simd::avx512::load3;
 using simd::avx512::store_rows;
 using simd::avx512::transpose;
+
+// Eight signed bytes as doubles.
+GF_AVX512 __m512d widen(std::uint64_t bytes) {
+  return _mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_cvtsi64_si128(static_cast<long long>(bytes))));
+}
 
 // One row by row_geometry, for the rows after the last whole group of eight.
 GF_AVX512 void one_row(const RowInputs& in, const RowOutputs& out, std::size_t c, GhostCursor* ghost) {
@@ -84,22 +90,18 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
     const Lanes wi = transpose(r);
     for (int k = 0; k < 8; ++k) r[k] = load3(wj[k]);
     const Lanes wsj = transpose(r);
-    // Rows across a periodic face (they come in runs: rare in a group) add their image shift.
+    // Rows across a periodic face add their image shift s L, those of the group with a non-zero
+    // shift only (a masked sum: the others keep their separation, signed zeros included). The
+    // shifts' 24 bytes are the rows' (s0 s1 s2) in turn: widened to doubles, then per component.
     std::uint64_t s3[3];
     std::memcpy(s3, in.shift + c, sizeof s3);
     if (s3[0] | s3[1] | s3[2]) {
-      alignas(64) double sx[8], sy[8], sz[8];
-      __mmask8 shifted = 0;
-      for (int k = 0; k < 8; ++k) {
-        const std::array<std::int8_t, 3> s = in.shift[c + k];
-        sx[k] = s[0] * in.Lx;
-        sy[k] = s[1] * in.Ly;
-        sz[k] = s[2] * in.Lz;
-        if (s[0] | s[1] | s[2]) shifted = static_cast<__mmask8>(shifted | (1u << k));
-      }
-      d.x = _mm512_mask_add_pd(d.x, shifted, d.x, _mm512_load_pd(sx));
-      d.y = _mm512_mask_add_pd(d.y, shifted, d.y, _mm512_load_pd(sy));
-      d.z = _mm512_mask_add_pd(d.z, shifted, d.z, _mm512_load_pd(sz));
+      const Lanes s = deinterleave(widen(s3[0]), widen(s3[1]), widen(s3[2]));
+      const __mmask8 shifted = static_cast<__mmask8>(_mm512_cmpneq_pd_mask(s.x, zero) | _mm512_cmpneq_pd_mask(s.y, zero) |
+                                                     _mm512_cmpneq_pd_mask(s.z, zero));
+      d.x = _mm512_mask_add_pd(d.x, shifted, d.x, _mm512_mul_pd(s.x, _mm512_set1_pd(in.Lx)));
+      d.y = _mm512_mask_add_pd(d.y, shifted, d.y, _mm512_mul_pd(s.y, _mm512_set1_pd(in.Ly)));
+      d.z = _mm512_mask_add_pd(d.z, shifted, d.z, _mm512_mul_pd(s.z, _mm512_set1_pd(in.Lz)));
     }
     const __m256i ii = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ti + c));
     const __m256i jj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tj + c));

@@ -60,6 +60,18 @@ GRANFRAME_AVX512_INLINE Lanes transpose(const __m256d (&r)[8]) {
           _mm512_shuffle_f64x2(z03, z47, 0x44)};
 }
 
+// Eight rows as a column keeps them, in three registers (a = x0 y0 z0 x1 y1 z1 x2 y2, b = z2 x3
+// y3 z3 x4 y4 z4 x5, c = y5 z5 x6 y6 z6 x7 y7 z7), to their components.
+GRANFRAME_AVX512_INLINE Lanes deinterleave(__m512d a, __m512d b, __m512d c) {
+  // The first five or six of each component from a and b, the rest from c.
+  const __m512d x = _mm512_permutex2var_pd(a, _mm512_set_epi64(0, 0, 15, 12, 9, 6, 3, 0), b);
+  const __m512d y = _mm512_permutex2var_pd(a, _mm512_set_epi64(0, 0, 0, 13, 10, 7, 4, 1), b);
+  const __m512d z = _mm512_permutex2var_pd(a, _mm512_set_epi64(0, 0, 0, 14, 11, 8, 5, 2), b);
+  return {_mm512_permutex2var_pd(x, _mm512_set_epi64(13, 10, 5, 4, 3, 2, 1, 0), c),
+          _mm512_permutex2var_pd(y, _mm512_set_epi64(14, 11, 8, 4, 3, 2, 1, 0), c),
+          _mm512_permutex2var_pd(z, _mm512_set_epi64(15, 12, 9, 4, 3, 2, 1, 0), c)};
+}
+
 // Eight consecutive rows' components stored as a column keeps them: x0 y0 z0 x1 ... z7.
 GRANFRAME_AVX512_INLINE void store_rows(double* out, const Lanes& v) {
   const __m512i a0 = _mm512_set_epi64(10, 2, 0, 9, 1, 0, 8, 0);   // x0 y0 _ x1 y1 _ x2 y2
