@@ -2,6 +2,7 @@
 // triggers, series, progress and the results file. No physics lives here.
 #include "simulation.hpp"
 #include "pair_geometry.hpp"
+#include "pair_scatter.hpp"
 
 #include <granframe/simd.hpp>
 
@@ -54,30 +55,15 @@ using pair_geometry::GhostCursor;
 using pair_geometry::row_geometry;
 using pair_geometry::RowOutputs;
 using pair_geometry::store_row_geometry;
+using pair_scatter::pair_load;
+using pair_scatter::PairForceColumns;
+using pair_scatter::PairLoad;
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// What a pair row hands its particles: the force on i, -fn n + ft (fn = fn_contact + fn_cohesion),
-// and n x ft, from which each side's torque is (R_side + gap/2) n x ft (b_i x ft = b_j x (-ft)).
-// One definition for every place the scatter adds a row, whose sums must agree bit for bit.
-struct PairLoad {
-  double fx, fy, fz, qx, qy, qz;
-};
-// The pair table's columns the scatter reads.
-struct PairForceColumns {
-  const std::uint8_t* active;
-  const double *fn_contact, *fn_cohesion, *normal, *ft, *gap;
-};
 PairForceColumns force_columns(const ContactTable& t) {
   return {t.active.data(), t.fn_contact.data(), t.fn_cohesion.data(), reinterpret_cast<const double*>(t.normal.data()),
           reinterpret_cast<const double*>(t.ft.data()), t.gap.data()};
-}
-inline PairLoad pair_load(const PairForceColumns& t, std::size_t c) {
-  const double* n = t.normal + 3 * c;
-  const double* s = t.ft + 3 * c;
-  const double fn = t.fn_contact[c] + t.fn_cohesion[c];
-  return {-fn * n[0] + s[0], -fn * n[1] + s[1], -fn * n[2] + s[2],
-          n[1] * s[2] - n[2] * s[1], n[2] * s[0] - n[0] * s[2], n[0] * s[1] - n[1] * s[0]};
 }
 
 // Software prefetch of the spheres j that the pair loops read (or add to) at random, some rows
@@ -660,7 +646,7 @@ void pack_handover(int share, const Handover& h, const PairForceColumns& cols, c
 template <bool Foreign, bool Prefetch>
 void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const Index* __restrict ti, const Index* __restrict tj,
                    const double* __restrict radius, const Handover& h, double* __restrict sum, double* __restrict pf,
-                   double* __restrict pt, std::size_t ahead) {
+                   double* __restrict pt, std::size_t ahead, bool wide) {
   const std::size_t p0 = span.sphere_begin, p1 = span.sphere_end, r0 = span.row_begin, r1 = span.row_end;
   const std::uint32_t* __restrict foreign_start = h.foreign_start;
   const std::uint32_t* __restrict foreign_row = h.foreign_row;
@@ -678,37 +664,20 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
       for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1] && foreign_row[f] < r0; ++f)
         if (load_active[f]) add_handed_over(s, f);
   }
-  for (std::size_t c = r0; c < r1; ++c) {
-    if (Prefetch && c + ahead < r1) {  // the sum a later row adds to, for writing, and its radius
-      const std::size_t later = tj[c + ahead];
-      if (!Foreign || (later >= p0 && later < p1)) {
-        __builtin_prefetch(sum + 6 * later, 1);
-        __builtin_prefetch(sum + 6 * later + 5, 1);
-        __builtin_prefetch(radius + later);
+  if (wide) {
+    pair_scatter::scatter_rows_avx512(cols, ti, tj, radius, sum, r0, r1, p0, p1, Foreign, Prefetch ? ahead : 0);
+  } else {
+    for (std::size_t c = r0; c < r1; ++c) {
+      if (Prefetch && c + ahead < r1) {  // the sum a later row adds to, for writing, and its radius
+        const std::size_t later = tj[c + ahead];
+        if (!Foreign || (later >= p0 && later < p1)) {
+          __builtin_prefetch(sum + 6 * later, 1);
+          __builtin_prefetch(sum + 6 * later + 5, 1);
+          __builtin_prefetch(radius + later);
+        }
       }
+      pair_scatter::add_row(cols, ti, tj, radius, sum, c, p0, p1, Foreign);
     }
-    if (!cols.active[c]) continue;  // only active contacts' forces reach the particles
-    const PairLoad l = pair_load(cols, c);
-    const double half_gap = 0.5 * cols.gap[c];
-    const std::size_t i = ti[c], j = tj[c];
-    double* si = sum + 6 * i;
-    const double arm_i = radius[i] + half_gap;
-    si[0] += l.fx;
-    si[1] += l.fy;
-    si[2] += l.fz;
-    si[3] += arm_i * l.qx;
-    si[4] += arm_i * l.qy;
-    si[5] += arm_i * l.qz;
-    if constexpr (Foreign)
-      if (j < p0 || j >= p1) continue;  // another share's sphere: its owner adds this row
-    double* sj = sum + 6 * j;
-    const double arm_j = radius[j] + half_gap;
-    sj[0] += -1.0 * l.fx;
-    sj[1] += -1.0 * l.fy;
-    sj[2] += -1.0 * l.fz;
-    sj[3] += arm_j * l.qx;
-    sj[4] += arm_j * l.qy;
-    sj[5] += arm_j * l.qz;
   }
   for (std::size_t i = p0; i < p1; ++i) {
     double* s = sum + 6 * i;
@@ -738,10 +707,13 @@ void Simulation::scatter_forces() {
                    foreign_row_.data(),    handover_load_.data(), handover_active_.data()};
   // Rows ahead whose sphere j's sum and radius are prefetched (56 B a sphere).
   const std::size_t ahead = prefetch_rows(options_.prefetch, p.size(), 56);
+  // At AVX-512 the rows' loads eight at a time in vectors (pair_scatter_avx512.cpp): faster at
+  // every N measured (docs/performance.md, ninth round).
+  const bool wide = simd::level() == simd::Level::avx512;
   if (shares == 1) {
     // A template parameter: the test in the loop, even never taken, cost 10 % of the scatter.
-    if (ahead) scatter_share<false, true>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead);
-    else scatter_share<false, false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0);
+    if (ahead) scatter_share<false, true>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide);
+    else scatter_share<false, false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide);
     return;
   }
   // Should the runtime give fewer threads than planned, a thread takes several shares: same sums.
@@ -754,8 +726,8 @@ void Simulation::scatter_forces() {
     for (int k = omp_get_thread_num(); k < shares; k += n) pack_handover(k, h, cols, t.j.data(), p.radius.data());
 #pragma omp barrier
     for (int k = omp_get_thread_num(); k < shares; k += n)
-      if (ahead) scatter_share<true, true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead);
-      else scatter_share<true, false>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0);
+      if (ahead) scatter_share<true, true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide);
+      else scatter_share<true, false>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide);
   }
 }
 
