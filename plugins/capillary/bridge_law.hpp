@@ -4,9 +4,11 @@
 #pragma once
 #include <granframe/plugin.hpp>
 #include <granframe/simd.hpp>
+#include <granframe/simd_rows.hpp>
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -21,6 +23,69 @@ struct BridgeShape {
   double decay = 0;             // 1/m: how fast the attraction falls with the gap (law-specific)
   double rupture = 0;           // m: gap beyond which the bridge breaks
 };
+
+// One block's rows [c, c + m) of the bridge loop (compute_bridges): per row, take[k] = the
+// attraction at contact of a bonded bridge over a closed gap (else +0.0), active |= bonded, and
+// the rows k whose bonded bridge spans an open gap appended to open; returns their count.
+// bonded = vol > 0 and not gap > rupture. The scalar form is the reference.
+inline std::size_t select_bridges(const double* __restrict vol, const double* __restrict gap,
+                                  const double* __restrict at_contact, const double* __restrict rupture,
+                                  std::uint8_t* __restrict active, double* __restrict take, std::uint32_t* __restrict open,
+                                  std::size_t c, std::size_t m, std::size_t first_k = 0) {
+  std::size_t n_open = 0;
+  for (std::size_t k = first_k; k < m; ++k) {
+    const std::size_t r = c + k;
+    const double g = gap[r], f = at_contact[r];  // loaded unconditionally: a select, not a branch
+    // bonded: a bridge not ruptured (g > rupture: the liquid takes the volume back)
+    const bool bonded = (vol[r] > 0.0) & !(g > rupture[r]);
+    // f or +0.0 by a bit mask: GCC turns a select of doubles here into a branch
+    const std::uint64_t keep = 0 - static_cast<std::uint64_t>(bonded & (g <= 0.0));
+    take[k] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(f) & keep);
+    active[r] |= static_cast<std::uint8_t>(bonded);
+    open[n_open] = static_cast<std::uint32_t>(k);
+    n_open += bonded & !(g <= 0.0);
+  }
+  return n_open;
+}
+
+#if GRANFRAME_SIMD_ROWS
+// The same at AVX-512, eight rows at a time (the scalar loop above is a chain of compares and
+// byte stores the compiler keeps scalar: four fifths of this law's time, docs/performance.md,
+// ninth round). `open` needs room for 8 entries past the last one written. Call only where
+// simd::level() is avx512.
+__attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,bmi2"))) inline std::size_t select_bridges_avx512(
+    const double* __restrict vol, const double* __restrict gap, const double* __restrict at_contact,
+    const double* __restrict rupture, std::uint8_t* __restrict active, double* __restrict take,
+    std::uint32_t* __restrict open, std::size_t c, std::size_t m) {
+  const __m512d zero = _mm512_setzero_pd();
+  __m256i k8 = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+  std::size_t n_open = 0, k = 0;
+  for (; k + 8 <= m; k += 8, k8 = _mm256_add_epi32(k8, _mm256_set1_epi32(8))) {
+    const std::size_t r = c + k;
+    const __m512d g = _mm512_loadu_pd(gap + r);
+    // The scalar compares exactly: vol > 0 and g <= 0 false for a NaN, !(g > rupture) true.
+    const __mmask8 bonded = _mm512_cmp_pd_mask(_mm512_loadu_pd(vol + r), zero, _CMP_GT_OQ) &
+                            _mm512_cmp_pd_mask(g, _mm512_loadu_pd(rupture + r), _CMP_NGT_UQ);
+    const __mmask8 closed = _mm512_cmp_pd_mask(g, zero, _CMP_LE_OQ);
+    _mm512_storeu_pd(take + k, _mm512_maskz_mov_pd(bonded & closed, _mm512_loadu_pd(at_contact + r)));
+    std::uint64_t flags;
+    std::memcpy(&flags, active + r, 8);
+    flags |= _pdep_u64(bonded, 0x0101010101010101ull);
+    std::memcpy(active + r, &flags, 8);
+    const __mmask8 spanning = bonded & static_cast<__mmask8>(~closed);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(open + n_open), _mm256_maskz_compress_epi32(spanning, k8));
+    n_open += static_cast<std::size_t>(__builtin_popcount(spanning));
+  }
+  // The last rows by the scalar loop, appended after the vector rows' entries.
+  return n_open + select_bridges(vol, gap, at_contact, rupture, active, take, open + n_open, c, m, k);
+}
+#else
+inline std::size_t select_bridges_avx512(const double* vol, const double* gap, const double* at_contact,
+                                         const double* rupture, std::uint8_t* active, double* take, std::uint32_t* open,
+                                         std::size_t c, std::size_t m) {
+  return select_bridges(vol, gap, at_contact, rupture, active, take, open, c, m);
+}
+#endif
 
 class BridgeLaw : public Interaction {
  public:
@@ -110,6 +175,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       // calls that the core overlaps; then every row subtracts its part, 0.0 for rows without a
       // bonded bridge (which changes no bit), so the numbers are those of a plain loop.
       const simd::Level level = simd::level();
+      const bool wide = level == simd::Level::avx512;
       simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=, &law](std::size_t first, std::size_t last) {
         const double* __restrict vol = volumes;
         const double* __restrict gap = gaps;
@@ -120,7 +186,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
         double* __restrict fc = cohesion;
         std::uint8_t* __restrict act = active;
         constexpr std::size_t B = 256;
-        std::uint32_t open[B];  // rows of the block (from its first) whose bridge spans an open gap
+        std::uint32_t open[B + 8];  // rows of the block (from its first) whose bridge spans an open gap
         double take[B];         // what each row of the block subtracts from fn_cohesion (0: nothing)
         for (std::size_t block = first; block < last; block += B) {
           const std::size_t m = std::min(last, block + B) - block;
@@ -148,19 +214,8 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
               cv[c] = v;
             }
           }
-          std::size_t n_open = 0;
-          for (std::size_t k = 0; k < m; ++k) {
-            const std::size_t c = block + k;
-            const double g = gap[c], at_contact = f0[c];  // loaded unconditionally: a select, not a branch
-            // bonded: a bridge not ruptured (g > rupture: the liquid takes the volume back)
-            const bool bonded = (vol[c] > 0.0) & !(g > rupt[c]);
-            // at_contact or +0.0 by a bit mask: GCC turns a select of doubles here into a branch
-            const std::uint64_t keep = 0 - static_cast<std::uint64_t>(bonded & (g <= 0.0));
-            take[k] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(at_contact) & keep);
-            act[c] |= static_cast<std::uint8_t>(bonded);
-            open[n_open] = static_cast<std::uint32_t>(k);
-            n_open += bonded & !(g <= 0.0);
-          }
+          const std::size_t n_open = wide ? select_bridges_avx512(vol, gap, f0, rupt, act, take, open, block, m)
+                                          : select_bridges(vol, gap, f0, rupt, act, take, open, block, m);
           for (std::size_t q = 0; q < n_open; ++q) {
             const std::size_t k = open[q], c = block + k;
             take[k] = law.attraction(BridgeShape{f0[c], dk[c], rupt[c]}, gap[c]);
