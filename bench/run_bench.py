@@ -286,21 +286,26 @@ def main():
               "docs/laws.md)."]
     # What limits a target that is not met (the analysis behind it: docs/performance.md).
     limits = []
-    if r_l1[0] > 0.5 or r_l2[0] > 0.5:
-        limits.append("- **granframe vs LAMMPS**: granframe makes four passes per step over the contact table "
+    if r_l1[0] > 0.5:
+        limits.append("- **granframe vs LAMMPS, 1 thread**: granframe makes four passes per step over the contact table "
                       "(geometry with the force reset; the friction law, which computes the elastic and damping laws "
                       "before it in the same pass (`absorb`, eighth round); the force scatter; events), where LAMMPS's "
-                      "`pair granular` makes one fused pass over its neighbour list. The square roots and divisions run "
-                      "vectorised (simd.hpp: AVX-512/AVX2 chosen at run time, the same bits at every level), the friction's "
-                      "contact counts are kept from step to step; what is left is the loads: perf puts a quarter of the "
-                      "geometry's time on the reads of particle j's position (misses: the contact columns streamed by "
-                      "every pass, about 4 MB for 30 000 rows, evict the spheres from the 1 MB L2), and the scatter's on "
-                      "the additions to particle j's force, which one fused pass would make as well. Measured against the "
-                      "other candidates (docs/performance.md): running every pass chunk by chunk so that the columns stay "
-                      "in L2, or packing each sphere's position, velocity, spin and radius into one record, did not help "
-                      "(fourth round); the scatter carrying sphere i's sum in registers without a branch, or without any "
-                      "branch, and the geometry without its force reset did not either (eighth round). The last ratio row "
+                      "`pair granular` makes one fused pass over its neighbour list. At AVX-512 the geometry and the "
+                      "scatter take eight rows at a time in registers (ninth round), the square roots and divisions run "
+                      "vectorised at every level (simd.hpp: the same bits at every level), the friction's contact counts "
+                      "are kept from step to step; what is left is the passes' memory traffic (about 400 bytes of "
+                      "columns read or written per row and step, counted from the columns each pass touches) and the friction's two square roots and three divisions "
+                      "per row. Measured against the other candidates (docs/performance.md): running every pass chunk "
+                      "by chunk so that the columns stay in L2, or packing each sphere's position, velocity, spin and "
+                      "radius into one record, did not help (fourth round); nor did the friction over every row, its "
+                      "staging by vector gathers, or the integrator in registers (ninth round). The last ratio row "
                       "shows what the default friction's stabilisation costs against the peer's arithmetic.")
+    if r_l2[0] > 0.5:
+        lmp_speedup = min(m[lmp_key(1, c)][0] for c in cores) / m[lmp_key(2, None)][0]
+        limits.append("- **granframe vs LAMMPS, 2 threads**: bound by the speed-up from 1 to 2 threads (next item): "
+                      "the ratio is the one-thread ratio times LAMMPS's speed-up over granframe's. LAMMPS's two MPI "
+                      f"ranks share no memory and run {lmp_speedup:.2f} x faster than its one rank here (medians), "
+                      f"granframe's two threads {r_s[0]:.2f} x faster than its one.")
     if r_s[0] < 1.8 or r_sw[0] < 1.8:
         if load_start < 0.5 * (os.cpu_count() or 1):
             limits.append("- **2 threads**: every loop is parallel and follows one split of the spheres and of the pair "
@@ -325,18 +330,19 @@ def main():
                           "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one, which every pass pays for (geometry, friction, assembly: about 130 us of the step); the "
-                      "capillary law adds about 125 us (an exponential per step for each of the ~13 000 bridges across a gap, "
-                      "now in a loop of independent calls: docs/performance.md, sixth round), the neighbour check and its "
-                      "rebuilds about 20 us more than dry (the wet packing closes up: 6 builds against 1). The friction's "
-                      "absorption of the elastic and damping passes (eighth round) took about 30 us out of both steps, a "
-                      "larger share of the dry one: the ratio went from 1.43-1.56 to 1.49-1.54.")
+                      "dry one, which every pass pays for (geometry, friction, assembly); the capillary law adds about "
+                      "75 us (an exponential per step for each of the ~13 000 bridges across a gap, in a loop of "
+                      "independent calls, and the per-row selects eight rows at a time at AVX-512: ninth round), the "
+                      "neighbour check and its rebuilds about 20 us more than dry (the wet packing closes up: 6 builds "
+                      "against 1).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         tls = [s[5] for s in scaling]
         limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
                       "beyond, every pass streams its columns from DRAM and the random reads of particle j miss the caches "
-                      "and the TLB (4 kB pages). The geometry and the scatter prefetch sphere j's data once those arrays "
-                      "outgrow the L2 (seventh round: -17 % at 216 000 spheres); running the passes chunk by chunk does "
+                      "and the TLB (4 kB pages): about 400 bytes of columns per row and step (counted from the columns "
+                      "each pass touches) make the passes bandwidth-bound. The scatter (and, below AVX-512, the geometry) prefetches sphere j's data once "
+                      "those arrays outgrow the L2 (seventh round: -17 % at 216 000 spheres; the AVX-512 geometry is "
+                      "faster without); running the passes chunk by chunk does "
                       "not help at 512 000 spheres, huge pages (GLIBC_TUNABLES=glibc.malloc.hugetlb=1) give 0-10 % "
                       "(docs/performance.md). LAMMPS on the same tilings and cores grows by "
                       f"{max(tls) / min(tls):.2f} x over the same range (the table): leaving the caches costs both codes; "
