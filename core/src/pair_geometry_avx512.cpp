@@ -1,23 +1,17 @@
 // The pair geometry at AVX-512 (pair_geometry.hpp). Compiled for the baseline like the rest of
-// the kernel; only this function carries the AVX-512 target, and the kernel calls it only where
-// the CPU has it (simd::level()).
+// the kernel; only these functions carry the AVX-512 target, and the kernel calls them only
+// where the CPU has it (simd::level()).
 #include "pair_geometry.hpp"
 
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
 
 #include <granframe/simd_rows.hpp>
 
-#if GRANFRAME_SIMD_ROWS
-// GCC 12 warns inside its own AVX-512 headers (their _mm512_undefined_* operands of the masked
-// forms) wherever they are inlined: a false positive, silenced for this file only.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#define GRANFRAME_AVX512_GEOMETRY 1
-#endif
-
 namespace granframe::pair_geometry {
 
-#if GRANFRAME_AVX512_GEOMETRY
+#if GRANFRAME_SIMD_ROWS
 namespace {
 #define GF_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"), always_inline)) inline
 
@@ -139,7 +133,9 @@ void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std:
   else rows<false>(in, out, b, e, nullptr);
 }
 #else
-void rows_avx512(const RowInputs&, const RowOutputs&, std::size_t, std::size_t, GhostCursor*) {}
+void rows_avx512(const RowInputs&, const RowOutputs&, std::size_t, std::size_t, GhostCursor*) {
+  throw std::logic_error("rows_avx512: this build has no AVX-512 kernels (simd::level() cannot be avx512)");
+}
 #endif
 
 }  // namespace granframe::pair_geometry

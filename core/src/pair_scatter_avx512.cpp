@@ -4,13 +4,8 @@
 
 #include <granframe/simd_rows.hpp>
 
+#include <stdexcept>
 #include <utility>
-
-#if GRANFRAME_SIMD_ROWS
-// GCC 12 warns inside its own AVX-512 headers (their _mm512_undefined_* operands of the masked
-// forms) wherever they are inlined: a false positive, silenced for this file only.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
 
 namespace granframe::pair_scatter {
 
@@ -18,8 +13,9 @@ namespace granframe::pair_scatter {
 namespace {
 #define GF_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"), always_inline)) inline
 
-// One side's six values of eight rows (a0..a5: lanes 0..7 are the rows), regrouped so that row k
-// is the first four in rows4[k / 2] (half k % 2) and the last two in lane k / 2 of rows2[k % 2].
+// One side's six values of eight rows (a0..a5: lanes 0..7 are the rows), regrouped so that row
+// k's first four are half (k / 2) % 2 of rows4[2 (k % 2) + k / 4] and its last two the 128-bit
+// lane k / 2 of rows2[k % 2].
 struct SideRows {
   __m512d rows4[4];  // rows (0, 2), (4, 6), (1, 3), (5, 7): [a0 a1 a2 a3] of each
   __m512d rows2[2];  // [a4 a5] of rows 0, 2, 4, 6 and of rows 1, 3, 5, 7
@@ -129,7 +125,9 @@ void scatter_rows_avx512(const PairForceColumns& cols, const Index* ti, const In
 }
 #else
 void scatter_rows_avx512(const PairForceColumns&, const Index*, const Index*, const double*, double*, std::size_t,
-                         std::size_t, std::size_t, std::size_t, bool, std::size_t) {}
+                         std::size_t, std::size_t, std::size_t, bool, std::size_t) {
+  throw std::logic_error("scatter_rows_avx512: this build has no AVX-512 kernels (simd::level() cannot be avx512)");
+}
 #endif
 
 }  // namespace granframe::pair_scatter

@@ -18,10 +18,13 @@
 #include <cstdint>
 
 #if defined(__GNUC__) && defined(__x86_64__)
+#if !defined(__clang__)
 #pragma GCC diagnostic push
 // GCC 12 warns inside its own AVX-512 headers (the undefined operands of the masked forms)
-// wherever they are inlined: a false positive.
+// wherever they are inlined, in this header or in the code that includes it: a false positive,
+// silenced for the headers' lines (the warning takes the state at the line it names).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
 #define GRANFRAME_SIMD_ROWS 1
 #endif
@@ -110,6 +113,6 @@ GRANFRAME_AVX512_ROWS void gather_rows3_avx512(const double* __restrict column, 
 
 }  // namespace granframe::simd
 
-#if GRANFRAME_SIMD_ROWS
+#if GRANFRAME_SIMD_ROWS && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
