@@ -26,29 +26,6 @@ GF_AVX512 __m512d widen(std::uint64_t bytes) {
   return _mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_cvtsi64_si128(static_cast<long long>(bytes))));
 }
 
-// One row by row_geometry, for the rows after the last whole group of eight.
-GF_AVX512 void one_row(const RowInputs& in, const RowOutputs& out, std::size_t c, GhostCursor* ghost) {
-  const std::size_t i = in.ti[c], j = in.tj[c];
-  const double *xj = in.x + 3 * j, *vj = in.v + 3 * j, *wj = in.w + 3 * j;
-  if (ghost && ghost->at < ghost->end && ghost->row[ghost->at] == c) {
-    xj = ghost->copy + 9 * ghost->ghost[ghost->at++];
-    vj = xj + 3;
-    wj = xj + 6;
-  }
-  const double* xi = in.x + 3 * i;
-  double dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
-  const std::array<std::int8_t, 3> s = in.shift[c];
-  if (s[0] | s[1] | s[2]) {
-    dx += s[0] * in.Lx;
-    dy += s[1] * in.Ly;
-    dz += s[2] * in.Lz;
-  }
-  const double *vi = in.v + 3 * i, *wi = in.w + 3 * i;
-  store_row_geometry(c,
-                     row_geometry(dx, dy, dz, in.radius[i], in.radius[j], vj[0] - vi[0], vj[1] - vi[1], vj[2] - vi[2], wi[0],
-                                  wi[1], wi[2], wj[0], wj[1], wj[2]),
-                     out);
-}
 
 template <bool Ghosts>
 __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInputs& in, const RowOutputs& out,

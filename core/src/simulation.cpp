@@ -366,19 +366,13 @@ void Simulation::compute_geometry(ContactTable& t) {
         dz += s[2] * Lz;
       }
     };
+    const pair_geometry::RowInputs in{x, v, w, radius, ti, tj, shift, Lx, Ly, Lz};
     const simd::Level level = simd::level();
     if (level == simd::Level::baseline) {
       // Without AVX2 the staging of the block kernel costs more than two-wide vectors save.
 #pragma omp parallel for schedule(static) if (n > 4096)
       for (std::size_t c = 0; c < n; ++c) {
-        const std::size_t i = ti[c], j = tj[c];
-        double dx, dy, dz;
-        separation(c, x + 3 * j, dx, dy, dz);
-        store_row_geometry(c,
-                           row_geometry(dx, dy, dz, radius[i], radius[j], v[3 * j] - v[3 * i], v[3 * j + 1] - v[3 * i + 1],
-                                        v[3 * j + 2] - v[3 * i + 2], w[3 * i], w[3 * i + 1], w[3 * i + 2], w[3 * j],
-                                        w[3 * j + 1], w[3 * j + 2]),
-                           out);
+        pair_geometry::one_row(in, out, c, nullptr);
         out.fn_contact[c] = out.fn_cohesion[c] = 0.0;
         out.ft[3 * c] = out.ft[3 * c + 1] = out.ft[3 * c + 2] = 0.0;
       }
@@ -443,7 +437,6 @@ void Simulation::compute_geometry(ContactTable& t) {
     // At AVX-512, the rows eight at a time in registers (pair_geometry_avx512.cpp), without the
     // staging: faster at every N measured, prefetching or not (docs/performance.md, ninth round).
     const bool vector_rows = level == simd::Level::avx512;
-    const pair_geometry::RowInputs in{x, v, w, radius, ti, tj, shift, Lx, Ly, Lz};
     const int shares = static_cast<int>(share_sphere_.size()) - 1;
     if (shares <= 1 || planned_generation_ != t.generation()) {
       const std::size_t spheres = p.size();
