@@ -8,8 +8,8 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <utility>
 #include <vector>
@@ -50,7 +50,7 @@ inline std::size_t select_bridges(const double* __restrict vol, const double* __
 
 #if GRANFRAME_SIMD_ROWS
 // The same at AVX-512, eight rows at a time (the scalar loop above is a chain of compares and
-// byte stores the compiler keeps scalar: four fifths of this law's time, docs/performance.md,
+// byte stores the compiler keeps scalar: about three quarters of this law's time in perf, docs/performance.md,
 // ninth round). `open` needs room for 8 entries past the last one written. Call only where
 // simd::level() is avx512.
 __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,bmi2"))) inline std::size_t select_bridges_avx512(

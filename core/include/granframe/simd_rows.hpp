@@ -31,6 +31,16 @@
 
 namespace granframe::simd {
 
+// out[a][k] = column[3 row(k) + a] for from <= k < m, one component at a time: the form for the
+// levels below AVX-512, and the AVX-512 form's rows after its last group of eight.
+inline void gather_rows3(const double* __restrict column, const std::uint32_t* rows, std::size_t first, std::size_t m,
+                         double (&out)[3][kBlock], std::size_t from = 0) {
+  for (std::size_t k = from; k < m; ++k) {
+    const std::size_t c = rows ? rows[first + k] : first + k;
+    for (int a = 0; a < 3; ++a) out[a][k] = column[3 * c + a];
+  }
+}
+
 #if GRANFRAME_SIMD_ROWS
 #define GRANFRAME_AVX512_INLINE __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) inline
 // Not always_inline: a block kernel is also compiled for the lower levels, where it calls them.
@@ -101,14 +111,18 @@ GRANFRAME_AVX512_ROWS void gather_rows3_avx512(const double* __restrict column, 
     _mm512_storeu_pd(out[1] + k, v.y);
     _mm512_storeu_pd(out[2] + k, v.z);
   }
-  for (; k < m; ++k) {
-    const std::size_t c = rows ? rows[first + k] : first + k;
-    for (int a = 0; a < 3; ++a) out[a][k] = column[3 * c + a];
-  }
+  gather_rows3(column, rows, first, m, out, k);
 }
 
 #undef GRANFRAME_AVX512_INLINE
 #undef GRANFRAME_AVX512_ROWS
+#else
+// Without the AVX-512 forms (another compiler or CPU family, where simd::level() is never
+// avx512): the plain loop, so that code calling it compiles everywhere.
+inline void gather_rows3_avx512(const double* __restrict column, const std::uint32_t* rows, std::size_t first,
+                                std::size_t m, double (&out)[3][kBlock]) {
+  gather_rows3(column, rows, first, m, out);
+}
 #endif
 
 }  // namespace granframe::simd
