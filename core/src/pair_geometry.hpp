@@ -71,6 +71,22 @@ struct RowInputs {
   double Lx, Ly, Lz;
 };
 
+// d = x_j - x_i (xj: sphere j's position, from the store or its ghost record) plus the row's
+// image shift s L. Only pairs across a periodic face have one; they come in runs (spatial
+// order), so the branch is well predicted, and it saves three int-to-double conversions.
+inline void separation(const RowInputs& in, std::size_t c, const double* xj, double& dx, double& dy, double& dz) {
+  const double* xi = in.x + 3 * in.ti[c];
+  dx = xj[0] - xi[0];
+  dy = xj[1] - xi[1];
+  dz = xj[2] - xi[2];
+  const std::array<std::int8_t, 3> s = in.shift[c];
+  if (s[0] | s[1] | s[2]) {
+    dx += s[0] * in.Lx;
+    dy += s[1] * in.Ly;
+    dz += s[2] * in.Lz;
+  }
+}
+
 // One row from the spheres' arrays, or from sphere j's ghost record when the cursor is at this
 // row: the per-row loop below AVX2 and the AVX-512 kernel's rows after its last group of eight.
 inline void one_row(const RowInputs& in, const RowOutputs& out, std::size_t c, GhostCursor* ghost) {
@@ -81,14 +97,8 @@ inline void one_row(const RowInputs& in, const RowOutputs& out, std::size_t c, G
     vj = xj + 3;
     wj = xj + 6;
   }
-  const double* xi = in.x + 3 * i;
-  double dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
-  const std::array<std::int8_t, 3> s = in.shift[c];
-  if (s[0] | s[1] | s[2]) {
-    dx += s[0] * in.Lx;
-    dy += s[1] * in.Ly;
-    dz += s[2] * in.Lz;
-  }
+  double dx, dy, dz;
+  separation(in, c, xj, dx, dy, dz);
   const double *vi = in.v + 3 * i, *wi = in.w + 3 * i;
   store_row_geometry(c,
                      row_geometry(dx, dy, dz, in.radius[i], in.radius[j], vj[0] - vi[0], vj[1] - vi[1], vj[2] - vi[2], wi[0],

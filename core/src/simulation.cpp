@@ -351,21 +351,6 @@ void Simulation::compute_geometry(ContactTable& t) {
                          t.fn_cohesion.data(),
                          reinterpret_cast<double*>(t.ft.data())};
     const double Lx = L[0], Ly = L[1], Lz = L[2];
-    // Only pairs across a periodic face have an image shift; they come in runs (spatial order),
-    // so this branch is well predicted, and it saves three int-to-double conversions.
-    // xj: sphere j's position, from the store or from its ghost record.
-    auto separation = [=](std::size_t c, const double* xj, double& dx, double& dy, double& dz) {
-      const double* xi = x + 3 * ti[c];
-      dx = xj[0] - xi[0];
-      dy = xj[1] - xi[1];
-      dz = xj[2] - xi[2];
-      const std::array<std::int8_t, 3> s = shift[c];
-      if (s[0] | s[1] | s[2]) {
-        dx += s[0] * Lx;
-        dy += s[1] * Ly;
-        dz += s[2] * Lz;
-      }
-    };
     const pair_geometry::RowInputs in{x, v, w, radius, ti, tj, shift, Lx, Ly, Lz};
     const simd::Level level = simd::level();
     if (level == simd::Level::baseline) {
@@ -394,6 +379,7 @@ void Simulation::compute_geometry(ContactTable& t) {
       // d = x_j - x_i (+ image shift), dv = v_j - v_i, and both spheres' radii and spins
       double d[3][B], dv[3][B], wi[3][B], wj[3][B], ri[B], rj[B];
       const std::size_t m = e - b;
+      const pair_geometry::RowInputs rows = in;  // kept in registers, not read through the closure
       for (std::size_t k = 0; k < m; ++k) {
         const std::size_t c = b + k, i = ti[c], j = tj[c];
         if (Prefetch && c + ahead < n) {
@@ -411,7 +397,7 @@ void Simulation::compute_geometry(ContactTable& t) {
           vj = xj + 3;
           wsj = xj + 6;
         }
-        separation(c, xj, d[0][k], d[1][k], d[2][k]);
+        pair_geometry::separation(rows, c, xj, d[0][k], d[1][k], d[2][k]);
         for (int a = 0; a < 3; ++a) {
           dv[a][k] = vj[a] - v[3 * i + a];
           wi[a][k] = w[3 * i + a];

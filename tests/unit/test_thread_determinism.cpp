@@ -127,7 +127,8 @@ TEST_CASE("a wet periodic packing evolves bit for bit the same with 1, 2 and 3 t
   CHECK(differing_spheres(one, run_with(3, kSteps, "", {0.55, 0.65}, 1)) == 0);
 }
 
-// The block kernels (geometry, friction, the integrator) compiled for AVX2 and AVX-512 must give
+// The block kernels (geometry, friction, the integrator; at AVX-512 also the geometry's and the
+// scatter's register kernels and the capillary loop's) compiled for AVX2 and AVX-512 must give
 // the baseline build's numbers: no FMA contraction, no reassociation, exactly rounded vector
 // square roots and divisions. Both friction paths: the listed overlapping rows (one thread,
 // limited) and every row (explicit update).
@@ -149,6 +150,9 @@ TEST_CASE("the wet packing evolves bit for bit the same at every vector level", 
       REQUIRE(vectorised.id == reference.id);
       CHECK(vectorised.active == reference.active);
       CHECK(differing_spheres(vectorised, reference) == 0);
+      // The pair loops' prefetching variants, per level (the staged geometry's runs only below
+      // AVX-512, the AVX-512 scatter's only at it).
+      CHECK(differing_spheres(run_with(1, kSteps, friction, {}, 1), reference) == 0);
     }
   }
 }
