@@ -67,6 +67,12 @@ class ViscousCoulomb final : public Interaction {
         .doc("limited: the viscous force never exceeds the force that stops the sliding within one step "
              "(tangential mass of both spheres, shared among their frictional contacts); explicit: gamma_t |vt| "
              "as printed, unstable (sign flip every step, held only by the Coulomb cap) once gamma_t dt / mt > 2");
+    d.choice("loop", {"auto", "overlapping", "every_row"})
+        .def(std::string("auto"))
+        .doc("performance only, the same numbers: with one thread, whether the pass visits only the rows in "
+             "overlap, through their list (overlapping), or every candidate row (every_row); auto: the list when "
+             "fewer than 60 % of the rows are in overlap (75 % without vector instructions), decided at each "
+             "neighbour rebuild. Several threads always take every row of their share");
     d.boolean("absorb").def(true).doc(
         "compute the linear elastic and damping laws before it (elastic/linear, damping/normal_viscous, with "
         "only capillary laws besides them) in its own pass over the pair table: the same forces, bit for bit, "
@@ -78,6 +84,8 @@ class ViscousCoulomb final : public Interaction {
     mu_ = p.real("mu");
     limited_ = p.string("viscous_update") == "limited";
     absorb_ = p.boolean("absorb");
+    const std::string loop = p.string("loop");
+    loop_ = loop == "overlapping" ? Loop::overlapping : loop == "every_row" ? Loop::every_row : Loop::automatic;
   }
 
   // The stack before it may be one linear spring followed by one linear dashpot, besides laws
@@ -135,8 +143,11 @@ class ViscousCoulomb final : public Interaction {
     // evaluation at build and the first step share step 0, so the first step reuses the count of
     // the initial evaluation (the tests' start-up transients are calibrated on it); the list of
     // overlapping rows is only used in the pass that brought it up to date, never a stale one.
+    // Without the limited update the counts serve only the list: once a recount decided against
+    // it, they are taken again only when the table changes (which decides again).
     bool listed = false;
-    if (!b.walls && counted_step_ != ctx.step && (limited_ || lists(ctx))) {
+    const bool count_for_list = lists(ctx) && (list_kept_ || !pairs_.current(ctx.pairs) || !may_list_kept_);
+    if (!b.walls && counted_step_ != ctx.step && (limited_ || count_for_list)) {
       listed = count_contacts(ctx);
       counted_step_ = ctx.step;
     }
@@ -313,10 +324,23 @@ class ViscousCoulomb final : public Interaction {
     return applies(ctx, b, c);
   }
 
-  // Whether the friction loop runs over a list of the rows in overlap: one thread and no
+  // Whether the friction loop may run over a list of the rows in overlap: one thread and no
   // material filter (several threads follow the kernel's row shares over every row instead).
+  // Whether it does is decided at each recount (listing_pays).
   bool lists(const Context& ctx) const {
     return material_filter.empty() && (ctx.pairs.size() <= 4096 || omp_get_max_threads() == 1);
+  }
+
+  // The list saves the rows out of overlap but reads the others through it, one at a time; over
+  // every row the block kernel loads whole rows (simd_rows.hpp) and stores them contiguously.
+  // Measured (docs/performance.md, tenth round), one thread: with 72 % of the rows in overlap
+  // (dry bench) every row is 15 % faster at AVX-512 and 11 % at AVX2, the list 5 % faster at the
+  // baseline; with 58 % (wet bench) the list is as fast at AVX-512 and 4 % faster at AVX2. The
+  // break-even is near 60 % in overlap with vectors, near 75 % without.
+  bool listing_pays(std::size_t overlapping, std::size_t rows) const {
+    if (loop_ != Loop::automatic) return loop_ == Loop::overlapping;
+    const double break_even = simd::level() == simd::Level::baseline ? 0.75 : 0.6;
+    return double(overlapping) < break_even * double(rows);
   }
 
   // Per table and row: in frictional overlap at the last count; in the pair table's list.
@@ -340,7 +364,8 @@ class ViscousCoulomb final : public Interaction {
   // began or ended change them, a few per step in a dense packing, where counting every row
   // again was a pass of random increments over the table (docs/performance.md, seventh round).
   // Integer counts: the same compliances as a recount, for any thread count.
-  // Returns whether the list of the pair table's rows in overlap is up to date (lists()).
+  // Returns whether the friction loop runs over the list of the pair table's rows in overlap,
+  // brought up to date here (lists(), listing_pays()).
   bool count_contacts(Context& ctx) {
     const auto& p = ctx.particles;
     const std::size_t np = p.size();
@@ -350,7 +375,7 @@ class ViscousCoulomb final : public Interaction {
         unit_compliance_[i] = 1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i];
     }
     const bool walls = acts_on_walls;
-    const bool list = lists(ctx);
+    const bool may_list = lists(ctx);
     // The compliances follow the counts: recomputed for every sphere after a recount or when a
     // sphere's motion was imposed or freed (its flags), else only for the spheres whose count
     // changed (update), which keeps a pass over the spheres, and on several threads a parallel
@@ -358,11 +383,11 @@ class ViscousCoulomb final : public Interaction {
     const bool flags_changed = !std::equal(p.flags.begin(), p.flags.end(), flags_seen_.begin(), flags_seen_.end());
     if (flags_changed) flags_seen_.assign(p.flags.begin(), p.flags.end());
     bool every_sphere = flags_changed || shared_compliance_.size() != np;
-    if (z_.size() != np || !pairs_.current(ctx.pairs) || (walls && !walls_.current(ctx.wall_contacts)) || list != list_kept_) {
-      recount(ctx, list);
+    if (z_.size() != np || !pairs_.current(ctx.pairs) || (walls && !walls_.current(ctx.wall_contacts)) || may_list != may_list_kept_) {
+      recount(ctx, may_list);
       every_sphere = true;
     } else {
-      update(ctx, list, limited_ && !every_sphere);
+      update(ctx, list_kept_, limited_ && !every_sphere);
     }
     if (limited_ && every_sphere) {
       shared_compliance_.resize(np);
@@ -371,33 +396,44 @@ class ViscousCoulomb final : public Interaction {
       const double* __restrict unit = unit_compliance_.data();
       double* __restrict compliance = shared_compliance_.data();
       const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(np);
-#pragma omp parallel for schedule(static) if (!list && n > 4096)
+#pragma omp parallel for schedule(static) if (!may_list && n > 4096)
       for (std::ptrdiff_t i = 0; i < n; ++i)
         compliance[i] = (flags[i] & kFixed) || z[i] == 0 ? 0.0 : z[i] * unit[i];
     }
-    return list;
+    return list_kept_;
   }
 
-  // Every row counted again: at the first step and whenever a table's rows changed.
-  void recount(Context& ctx, bool list) {
+  // Every row counted again: at the first step and whenever a table's rows changed; and whether
+  // the loop runs over the list until the next recount (may_list: lists()).
+  void recount(Context& ctx, bool may_list) {
     z_.assign(ctx.particles.size(), 0);
     auto count = [&](ContactTable& t, bool walls, Overlaps& o) {
       ContactBatch b{t, 0, t.size(), walls};
       o.in.resize(t.size());
+      std::size_t overlapping = 0;
       for (std::size_t c = 0; c < t.size(); ++c) {
         const bool in = frictional_overlap(ctx, b, c);
         o.in[c] = in ? kOverlap : 0;
         z_[t.i[c]] += in;
         if (!walls) z_[t.j[c]] += in;
+        overlapping += in;
       }
       o.generation = t.generation();
       o.rows = t.size();
       o.valid = true;
+      return overlapping;
     };
-    count(ctx.pairs, false, pairs_);
+    const std::size_t overlapping = count(ctx.pairs, false, pairs_);
     if (acts_on_walls) count(ctx.wall_contacts, true, walls_);
-    list_kept_ = list;
-    if (list) {
+    may_list_kept_ = may_list;
+    const bool was_listed = list_kept_;
+    list_kept_ = may_list && listing_pays(overlapping, ctx.pairs.size());
+    if (may_list && (list_kept_ != was_listed || !loop_logged_)) {
+      ctx.log.info("{}: one thread, {} of {} pair rows in overlap: its pass takes {}", type(), overlapping,
+                   ctx.pairs.size(), list_kept_ ? "the list of those in overlap" : "every row");
+      loop_logged_ = true;
+    }
+    if (list_kept_) {
       // Rows out of overlap are not visited by the listed loop: their mobilisation is set here,
       // and again for each row when its overlap ends.
       auto mobilisation = ctx.pairs.state(pair_slot_);
@@ -515,7 +551,9 @@ class ViscousCoulomb final : public Interaction {
   // compacted, computed as any row out of contact.
   std::vector<std::uint32_t> listed_;
   std::size_t left_listed_ = 0;
-  bool list_kept_ = false;
+  bool list_kept_ = false, may_list_kept_ = false;  // at the last recount: listed; lists()
+  enum class Loop { automatic, overlapping, every_row } loop_ = Loop::automatic;
+  bool loop_logged_ = false;
   std::vector<double> shared_compliance_;  // z (1/m + R^2/I) per sphere, 1/kg (count_contacts)
   std::vector<double> unit_compliance_;    // 1/m + R^2/I per sphere, 1/kg
 };

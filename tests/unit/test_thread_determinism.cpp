@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
 
 #include <algorithm>
 #include <random>
@@ -65,6 +66,7 @@ struct State {
   std::vector<Vec3> position, velocity, angular_velocity, force;
   std::size_t active = 0;
   std::vector<std::size_t> shares;  // the kernel's split of the pair rows (ContactTable::thread_rows)
+  std::vector<double> mobilisation;  // the friction's contact column, per pair row
 };
 
 State run_with(int threads, int steps, const std::string& friction_options = "", std::vector<double> split = {},
@@ -77,7 +79,11 @@ State run_with(int threads, int steps, const std::string& friction_options = "",
   auto& sim = **t;
   for (int s = 0; s < steps; ++s) sim.step();
   const auto& p = sim.particles();
-  return {p.id, p.position, p.velocity, p.angular_velocity, p.force, sim.pairs().active_count(), sim.pairs().thread_rows};
+  const auto& pairs = sim.pairs();
+  const int slot = pairs.find_state("friction_mobilisation");
+  std::vector<double> mobilisation;
+  if (slot >= 0) mobilisation.assign(pairs.state(slot).begin(), pairs.state(slot).end());
+  return {p.id, p.position, p.velocity, p.angular_velocity, p.force, pairs.active_count(), pairs.thread_rows, mobilisation};
 }
 
 std::size_t differing_spheres(const State& a, const State& b) {
@@ -154,5 +160,50 @@ TEST_CASE("the wet packing evolves bit for bit the same at every vector level", 
       // AVX-512, the AVX-512 scatter's only at it).
       CHECK(differing_spheres(run_with(1, kSteps, friction, {}, 1), reference) == 0);
     }
+  }
+}
+
+// One thread: the friction pass over the list of the rows in overlap and over every row (its
+// `loop`, chosen by the share of rows in overlap unless given) give the same forces and the same
+// mobilisation column, row by row, with the limited and with the explicit viscous update. This
+// packing has a quarter of its rows in overlap, so `auto` takes the list.
+TEST_CASE("the friction pass over the rows in overlap and over every row give the same numbers", "[threads][determinism]") {
+  constexpr int kSteps = 30;
+  // The law says which loop it took (info log): each run's choice is checked, not assumed.
+  struct Logged {
+    State state;
+    std::vector<std::string> lines;
+    bool says(const char* what) const {
+      return std::any_of(lines.begin(), lines.end(), [&](const std::string& l) { return l.find(what) != std::string::npos; });
+    }
+  };
+  auto run_logged = [&](const std::string& friction) {
+    auto& sinks = testing::quiet_logger()->sinks();
+    auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256);
+    sinks.push_back(sink);
+    struct Detach {
+      std::vector<spdlog::sink_ptr>& sinks;
+      ~Detach() { sinks.pop_back(); }
+    } detach{sinks};
+    State state = run_with(1, kSteps, friction);
+    return Logged{std::move(state), sink->last_formatted()};
+  };
+  constexpr const char* kList = "pass takes the list of those in overlap";
+  constexpr const char* kEvery = "pass takes every row";
+  for (const std::string friction : {std::string(), std::string(", viscous_update: explicit")}) {
+    INFO("friction options '" << friction << "'");
+    const Logged automatic_run = run_logged(friction), listed_run = run_logged(friction + ", loop: overlapping"),
+                 every_run = run_logged(friction + ", loop: every_row");
+    CHECK((automatic_run.says(kList) && !automatic_run.says(kEvery)));
+    CHECK((listed_run.says(kList) && !listed_run.says(kEvery)));
+    CHECK((every_run.says(kEvery) && !every_run.says(kList)));
+    const State &automatic = automatic_run.state, &listed = listed_run.state, &every = every_run.state;
+    REQUIRE(listed.active > 4096);
+    REQUIRE(listed.mobilisation.size() == every.mobilisation.size());
+    REQUIRE(std::count_if(listed.mobilisation.begin(), listed.mobilisation.end(), [](double m) { return m > 0; }) > 1000);
+    CHECK(differing_spheres(listed, every) == 0);
+    CHECK(differing_spheres(listed, automatic) == 0);
+    CHECK(listed.mobilisation == every.mobilisation);
+    CHECK(listed.mobilisation == automatic.mobilisation);
   }
 }
