@@ -592,6 +592,7 @@ namespace {
 // closure, so that the compiler knows the sums' stores alias nothing it reads.
 struct ShareSpan {
   std::size_t sphere_begin, sphere_end, row_begin, row_end;
+  const std::uint32_t *named_begin, *named_end;  // its spheres that other shares' rows name, ascending
 };
 // The hand-over between shares: an outgoing row's load on its j sphere, as the j side of the
 // loop in scatter_share computes it, packed into the slot of the receiver's foreign list.
@@ -635,14 +636,19 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
   auto add_handed_over = [&](double* __restrict s, std::size_t f) {
     for (int a = 0; a < 6; ++a) s[a] += load[6 * f + a];
   };
-  // Earlier shares' rows first (a foreign list is in table order).
+  // Earlier shares' rows first (a foreign list is in table order). Only the spheres that other
+  // shares' rows name have a foreign list: visited through their list, not by a test per sphere
+  // (on two threads the test cost more than the hand-over itself: docs/performance.md, tenth round).
   for (std::size_t i = p0; i < p1; ++i) {
     double* s = sum + 6 * i;
     s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
-    if constexpr (Foreign)
-      for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1] && foreign_row[f] < r0; ++f)
-        if (load_active[f]) add_handed_over(s, f);
   }
+  if constexpr (Foreign)
+    for (const std::uint32_t* named = span.named_begin; named != span.named_end; ++named) {
+      const std::size_t i = *named;
+      for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1] && foreign_row[f] < r0; ++f)
+        if (load_active[f]) add_handed_over(sum + 6 * i, f);
+    }
   if (wide) {
     pair_scatter::scatter_rows_avx512(cols, ti, tj, radius, sum, r0, r1, p0, p1, Foreign, Prefetch ? ahead : 0);
   } else {
@@ -658,11 +664,14 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
       pair_scatter::add_row(cols, ti, tj, radius, sum, c, p0, p1, Foreign);
     }
   }
-  for (std::size_t i = p0; i < p1; ++i) {
-    double* s = sum + 6 * i;
-    if constexpr (Foreign)  // later shares' rows last
+  if constexpr (Foreign)  // later shares' rows last
+    for (const std::uint32_t* named = span.named_begin; named != span.named_end; ++named) {
+      const std::size_t i = *named;
       for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1]; ++f)
-        if (foreign_row[f] >= r1 && load_active[f]) add_handed_over(s, f);
+        if (foreign_row[f] >= r1 && load_active[f]) add_handed_over(sum + 6 * i, f);
+    }
+  for (std::size_t i = p0; i < p1; ++i) {
+    const double* s = sum + 6 * i;
     pf[3 * i] += s[0];
     pf[3 * i + 1] += s[1];
     pf[3 * i + 2] += s[2];
@@ -681,7 +690,12 @@ void Simulation::scatter_forces() {
   double* pf = reinterpret_cast<double*>(p.force.data());
   double* pt = reinterpret_cast<double*>(p.torque.data());
   const int shares = static_cast<int>(share_sphere_.size()) - 1;
-  auto span = [&](int k) { return ShareSpan{share_sphere_[k], share_sphere_[k + 1], share_row_[k], share_row_[k + 1]}; };
+  auto span = [&](int k) {
+    const std::uint32_t* named = ghost_sphere_.data();
+    return shares == 1 ? ShareSpan{share_sphere_[k], share_sphere_[k + 1], share_row_[k], share_row_[k + 1], nullptr, nullptr}
+                       : ShareSpan{share_sphere_[k], share_sphere_[k + 1], share_row_[k], share_row_[k + 1],
+                                   named + ghost_start_[k], named + ghost_start_[k + 1]};
+  };
   const Handover h{handover_start_.data(), handover_row_.data(),  handover_slot_.data(),  foreign_start_.data(),
                    foreign_row_.data(),    handover_load_.data(), handover_active_.data()};
   // Rows ahead whose sphere j's sum and radius are prefetched (56 B a sphere).
