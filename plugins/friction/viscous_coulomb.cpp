@@ -51,6 +51,87 @@ inline Sliding slide(double nx, double ny, double nz, double vx, double vy, doub
   return r;
 }
 
+// The block kernel's operations for eight consecutive rows at a time in AVX-512 registers:
+// the columns loaded whole (three vectors hold eight rows of a three-component column), the
+// law's expressions lane by lane in the scalar order (simd::min(a, b) is _mm512_min_pd(b, a),
+// simd::max(0, x) is _mm512_max_pd(x, 0): the same operand returned for NaN and signed zeros),
+// the results stored whole; the same bits as the block kernel (tests/unit/test_thread_determinism.cpp
+// runs every level). Returns how many rows it took (whole groups of eight).
+struct SlideColumns {
+  const double *gap, *normal, *rel_v, *reduced_mass, *compliance;
+  const Index *ti, *tj;
+  double *fn_contact, *ft, *mobilisation;
+};
+#if GRANFRAME_SIMD_ROWS
+template <bool Limited, bool Fused>
+__attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t slide_rows_avx512(
+    const SlideColumns& col, std::size_t b, std::size_t m, double mu, double gamma_t, double rate_limit, double dt,
+    double kn, double dashpot) {
+  using simd::avx512::deinterleave;
+  using simd::avx512::Lanes;
+  const __m512d zero = _mm512_setzero_pd(), not_in_cone = _mm512_set1_pd(kNotInCone);
+  const __m512d mu_v = _mm512_set1_pd(mu), gamma_v = _mm512_set1_pd(gamma_t), rate_v = _mm512_set1_pd(rate_limit),
+                dt_v = _mm512_set1_pd(dt), kn_v = _mm512_set1_pd(kn), damping_v = _mm512_set1_pd(-dashpot);
+  std::size_t k = 0;
+  for (; k + 8 <= m; k += 8) {
+    const std::size_t c = b + k;
+    const Lanes n = deinterleave(_mm512_loadu_pd(col.normal + 3 * c), _mm512_loadu_pd(col.normal + 3 * c + 8),
+                                 _mm512_loadu_pd(col.normal + 3 * c + 16));
+    const Lanes v = deinterleave(_mm512_loadu_pd(col.rel_v + 3 * c), _mm512_loadu_pd(col.rel_v + 3 * c + 8),
+                                 _mm512_loadu_pd(col.rel_v + 3 * c + 16));
+    const __m512d g = _mm512_loadu_pd(col.gap + c);
+    const __mmask8 in_contact = _mm512_cmp_pd_mask(g, zero, _CMP_LT_OQ);
+    __m512d fn;
+    if constexpr (Fused) {
+      const __m512d elastic = _mm512_sub_pd(zero, _mm512_mul_pd(kn_v, _mm512_min_pd(zero, g)));
+      const __m512d gap_rate = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(v.x, n.x), _mm512_mul_pd(v.y, n.y)),
+                                             _mm512_mul_pd(v.z, n.z));
+      const __m512d fd =
+          _mm512_mul_pd(_mm512_mul_pd(damping_v, _mm512_sqrt_pd(_mm512_loadu_pd(col.reduced_mass + c))), gap_rate);
+      fn = _mm512_add_pd(elastic, _mm512_mask_blend_pd(in_contact, zero, fd));
+    } else {
+      fn = _mm512_loadu_pd(col.fn_contact + c);
+    }
+    // slide<Limited>, lane by lane
+    const __m512d vn = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(v.x, n.x), _mm512_mul_pd(v.y, n.y)), _mm512_mul_pd(v.z, n.z));
+    const __m512d sx = _mm512_sub_pd(v.x, _mm512_mul_pd(vn, n.x)), sy = _mm512_sub_pd(v.y, _mm512_mul_pd(vn, n.y)),
+                  sz = _mm512_sub_pd(v.z, _mm512_mul_pd(vn, n.z));
+    const __m512d speed =
+        _mm512_sqrt_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(sx, sx), _mm512_mul_pd(sy, sy)), _mm512_mul_pd(sz, sz)));
+    const __m512d coulomb = _mm512_mul_pd(mu_v, _mm512_max_pd(fn, zero));
+    __m512d viscous = _mm512_mul_pd(gamma_v, speed);
+    const __mmask8 moving = _mm512_cmp_pd_mask(speed, zero, _CMP_GT_OQ);
+    const __m512d at_rest_or_sliding = _mm512_mask_blend_pd(moving, zero, not_in_cone);
+    const __mmask8 cone = _mm512_cmp_pd_mask(coulomb, zero, _CMP_GT_OQ);
+    const __m512d mobilisation = _mm512_mask_blend_pd(cone, at_rest_or_sliding, _mm512_div_pd(viscous, coulomb));
+    if constexpr (Limited) {
+      const __m512d inverse_mass = _mm512_add_pd(
+          _mm512_i32gather_pd(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(col.ti + c)), col.compliance, 8),
+          _mm512_i32gather_pd(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(col.tj + c)), col.compliance, 8));
+      const __m512d cap = _mm512_div_pd(_mm512_mul_pd(rate_v, speed), _mm512_mul_pd(dt_v, inverse_mass));
+      viscous = _mm512_min_pd(cap, viscous);
+    }
+    const __m512d scale = _mm512_div_pd(_mm512_min_pd(coulomb, viscous), speed);
+    const __m512d applied = _mm512_maskz_mov_pd(static_cast<__mmask8>(moving & in_contact), scale);
+    _mm512_storeu_pd(col.mobilisation + c, _mm512_maskz_mov_pd(in_contact, mobilisation));
+    // ft += applied * s, added in the column's own layout: the same sums element by element.
+    const Lanes f{_mm512_mul_pd(applied, sx), _mm512_mul_pd(applied, sy), _mm512_mul_pd(applied, sz)};
+    double rows[24];
+    simd::avx512::store_rows(rows, f);
+    for (int q = 0; q < 3; ++q)
+      _mm512_storeu_pd(col.ft + 3 * c + 8 * q,
+                       _mm512_add_pd(_mm512_loadu_pd(col.ft + 3 * c + 8 * q), _mm512_loadu_pd(rows + 8 * q)));
+    if constexpr (Fused) _mm512_storeu_pd(col.fn_contact + c, fn);
+  }
+  return k;
+}
+#else
+template <bool Limited, bool Fused>
+std::size_t slide_rows_avx512(const SlideColumns&, std::size_t, std::size_t, double, double, double, double, double, double) {
+  return 0;  // no AVX-512 forms in this build: the block kernel takes every row
+}
+#endif
+
 class ViscousCoulomb final : public Interaction {
  public:
   static void declare(Declaration& d) {
@@ -71,8 +152,8 @@ class ViscousCoulomb final : public Interaction {
         .def(std::string("auto"))
         .doc("performance only, the same numbers: with one thread, whether the pass visits only the rows in "
              "overlap, through their list (overlapping), or every candidate row (every_row); auto: the list when "
-             "fewer than 60 % of the rows are in overlap (75 % without vector instructions), decided at each "
-             "neighbour rebuild. Several threads always take every row of their share");
+             "fewer than 35 % of the rows are in overlap at AVX-512, 60 % at AVX2, 75 % without vector "
+             "instructions, decided at each neighbour rebuild. Several threads always take every row of their share");
     d.boolean("absorb").def(true).doc(
         "compute the linear elastic and damping laws before it (elastic/linear, damping/normal_viscous, with "
         "only capillary laws besides them) in its own pass over the pair table: the same forces, bit for bit, "
@@ -193,10 +274,17 @@ class ViscousCoulomb final : public Interaction {
       auto slide_rows = [&]<bool Limited, bool Fused>(std::size_t first, std::size_t last, const std::uint32_t* list) {
         const auto& shares = list ? list_positions : t.thread_rows;
         const bool wide = simd::level() == simd::Level::avx512;  // normal and rel_v by simd_rows.hpp
+        const SlideColumns columns{gap, normal, rel_v, reduced_mass, compliance, ti, tj, fn_contact, ft, mobilisation};
         simd::for_shares(simd::level(), first, last, 4096, shares, [=](std::size_t b, std::size_t e) {
           constexpr std::size_t B = simd::kBlock;
           double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B], g[B], mass[B];
           double in_contact[B];  // 1 or 0: a double select vectorises with the doubles
+          // Consecutive rows at AVX-512: whole groups of eight in registers; the rest below.
+          if (wide && !list) {
+            const std::size_t done = slide_rows_avx512<Limited, Fused>(columns, b, e - b, mu, gamma_t, rate_limit, dt, kn, dashpot);
+            b += done;
+            if (b == e) return;
+          }
           const std::size_t m = e - b;
           if (wide) {
             simd::gather_rows3_avx512(normal, list, b, m, n);
@@ -332,14 +420,15 @@ class ViscousCoulomb final : public Interaction {
   }
 
   // The list saves the rows out of overlap but reads the others through it, one at a time; over
-  // every row the block kernel loads whole rows (simd_rows.hpp) and stores them contiguously.
-  // Measured (docs/performance.md, tenth round), one thread: with 72 % of the rows in overlap
-  // (dry bench) every row is 15 % faster at AVX-512 and 11 % at AVX2, the list 5 % faster at the
-  // baseline; with 58 % (wet bench) the list is as fast at AVX-512 and 4 % faster at AVX2. The
-  // break-even is near 60 % in overlap with vectors, near 75 % without.
+  // every row the block kernel loads whole rows (simd_rows.hpp) and stores them contiguously,
+  // at AVX-512 eight rows at a time in registers (slide_rows_avx512). Measured (docs/
+  // performance.md, tenth round), one thread, per row visited: the list costs 2.6-2.9 times the
+  // register kernel's row at AVX-512 (break-even near 35 % of the rows in overlap), about 1.65
+  // times the block kernel's at AVX2 (near 60 %), 1.3 times at the baseline (near 75 %).
   bool listing_pays(std::size_t overlapping, std::size_t rows) const {
     if (loop_ != Loop::automatic) return loop_ == Loop::overlapping;
-    const double break_even = simd::level() == simd::Level::baseline ? 0.75 : 0.6;
+    const simd::Level level = simd::level();
+    const double break_even = level == simd::Level::avx512 ? 0.35 : level == simd::Level::avx2 ? 0.6 : 0.75;
     return double(overlapping) < break_even * double(rows);
   }
 

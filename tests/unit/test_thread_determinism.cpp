@@ -10,6 +10,7 @@
 #include <spdlog/sinks/ringbuffer_sink.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -164,9 +165,10 @@ TEST_CASE("the wet packing evolves bit for bit the same at every vector level", 
 }
 
 // One thread: the friction pass over the list of the rows in overlap and over every row (its
-// `loop`, chosen by the share of rows in overlap unless given) give the same forces and the same
-// mobilisation column, row by row, with the limited and with the explicit viscous update. This
-// packing has a quarter of its rows in overlap, so `auto` takes the list.
+// `loop`, chosen by the share of rows in overlap unless given; at AVX-512 every row goes through
+// the register kernel) give the same forces and the same mobilisation column, row by row, with
+// the limited and the explicit viscous update, computing the spring and dashpot itself or not
+// (absorb). This packing has half of its rows in overlap.
 TEST_CASE("the friction pass over the rows in overlap and over every row give the same numbers", "[threads][determinism]") {
   constexpr int kSteps = 30;
   // The law says which loop it took (info log): each run's choice is checked, not assumed.
@@ -190,11 +192,24 @@ TEST_CASE("the friction pass over the rows in overlap and over every row give th
   };
   constexpr const char* kList = "pass takes the list of those in overlap";
   constexpr const char* kEvery = "pass takes every row";
-  for (const std::string friction : {std::string(), std::string(", viscous_update: explicit")}) {
+  for (const std::string friction : {std::string(), std::string(", viscous_update: explicit"), std::string(", absorb: false"),
+                                     std::string(", viscous_update: explicit, absorb: false")}) {
     INFO("friction options '" << friction << "'");
     const Logged automatic_run = run_logged(friction), listed_run = run_logged(friction + ", loop: overlapping"),
                  every_run = run_logged(friction + ", loop: every_row");
-    CHECK((automatic_run.says(kList) && !automatic_run.says(kEvery)));
+    // About half of the rows are in overlap: above the break-even at AVX-512 (35 %), below it at
+    // AVX2 and the baseline (60 %, 75 %).
+    double in_overlap = -1;
+    for (const auto& l : automatic_run.lines) {
+      std::size_t overlapping = 0, rows = 0;
+      const auto at = l.find("one thread, ");
+      if (at != std::string::npos && std::sscanf(l.c_str() + at, "one thread, %zu of %zu", &overlapping, &rows) == 2)
+        in_overlap = double(overlapping) / double(rows);
+    }
+    REQUIRE(in_overlap > 0.4);
+    REQUIRE(in_overlap < 0.55);
+    const bool every_expected = simd::level() == simd::Level::avx512;
+    CHECK((automatic_run.says(every_expected ? kEvery : kList) && !automatic_run.says(every_expected ? kList : kEvery)));
     CHECK((listed_run.says(kList) && !listed_run.says(kEvery)));
     CHECK((every_run.says(kEvery) && !every_run.says(kList)));
     const State &automatic = automatic_run.state, &listed = listed_run.state, &every = every_run.state;
