@@ -37,7 +37,17 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
   const Index* __restrict tj = in.tj;
   const __m512d half = _mm512_set1_pd(0.5), one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
   std::size_t c = b;
+  // A ghost record was written by the other core in this step: its read waits for the line to
+  // come over, so the record of the ghost row eight ahead is asked for now (geometry at 2
+  // threads -5 %: docs/performance.md, tenth round).
+  constexpr std::uint32_t kGhostAhead = 8;
   for (; c + 8 <= e; c += 8) {
+    if constexpr (Ghosts)
+      if (ghost->at + kGhostAhead < ghost->end) {
+        const double* record = ghost->copy + 9 * ghost->ghost[ghost->at + kGhostAhead];
+        _mm_prefetch(reinterpret_cast<const char*>(record), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(record + 8), _MM_HINT_T0);
+      }
     // Sphere j's arrays, or its ghost record's (x, v, w contiguous) for another share's sphere.
     const double *xj[8], *vj[8], *wj[8];
     for (int k = 0; k < 8; ++k) {
