@@ -855,19 +855,22 @@ void Simulation::step() {
 // Summed per fixed chunk of spheres, then the chunks in order: the same bits for any thread
 // count, and each thread reads the spheres it moves (one thread reading them all, every
 // guard check and series row, made them travel between the cores).
+namespace {
+constexpr std::size_t kKineticChunk = 1024;
+double chunk_kinetic_energy(const ParticleStore& p, std::size_t k) {
+  double e = 0;
+  for (std::size_t i = k * kKineticChunk; i < std::min(p.owned(), (k + 1) * kKineticChunk); ++i)
+    e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() + 0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
+  return e;
+}
+}  // namespace
+
 double Simulation::kinetic_energy() const {
-  constexpr std::size_t kChunk = 1024;
-  const std::size_t n = particles_.owned(), chunks = (n + kChunk - 1) / kChunk;
+  const std::size_t n = particles_.owned(), chunks = (n + kKineticChunk - 1) / kKineticChunk;
   kinetic_chunks_.assign(chunks, 0.0);
-  const auto& p = particles_;
   double* partial = kinetic_chunks_.data();
 #pragma omp parallel for schedule(static) if (n > 4096)
-  for (std::size_t k = 0; k < chunks; ++k) {
-    double e = 0;
-    for (std::size_t i = k * kChunk; i < std::min(n, (k + 1) * kChunk); ++i)
-      e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() + 0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
-    partial[k] = e;
-  }
+  for (std::size_t k = 0; k < chunks; ++k) partial[k] = chunk_kinetic_energy(particles_, k);
   double e = 0;
   for (std::size_t k = 0; k < chunks; ++k) e += partial[k];
   return e;
@@ -893,32 +896,53 @@ void Simulation::check_guards() {
   // of comparisons, which vectorises), and one that tells whether any overlap can exceed its
   // guard (not while every overlap is within the guard of the smallest radius); the rows are
   // walked for the diagnosis only when one says so. The walks cost 2.5 % of a dry step.
-  // Both scans run on the threads that own the data (the same static split over spheres and
-  // rows as the integrator and the laws, roughly): one thread reading the other's spheres would
-  // make them travel between the cores and back every check.
-  const bool parallel = p.owned() > 4096;
-  auto any_non_finite = [&] {
-    int bad = 0;
-    for (const auto* column : {&p.position, &p.velocity, &p.force, &p.angular_velocity}) {
-      const double* v = reinterpret_cast<const double*>(column->data());
-      const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(3 * p.owned());
-#pragma omp parallel for schedule(static) reduction(| : bad) if (parallel)
-      for (std::ptrdiff_t k = 0; k < n; ++k) bad |= !(std::fabs(v[k]) <= std::numeric_limits<double>::max());
-    }
-    return bad != 0;
-  };
+  // The scans and the kinetic energy's partial sums run in one parallel region (each of its
+  // own was a region, six a check), each thread over the spheres and pair rows it owns (the
+  // kernel's shares, ContactTable::thread_rows): one thread reading the other's spheres would
+  // make them travel between the cores and back every check (docs/performance.md, tenth round).
+  const std::size_t np = p.owned(), n_pairs = pairs_.size();
+  const bool parallel = np > 4096;
   double smallest_radius = std::numeric_limits<double>::infinity();
   for (double r : p.radius) smallest_radius = r < smallest_radius ? r : smallest_radius;
+  const double overlap_limit = g.max_overlap_fraction * smallest_radius;
   auto overlap_may_exceed = [&](const ContactTable& t) {
-    const double limit = g.max_overlap_fraction * smallest_radius;
     const double* gap = t.gap.data();
     int over = 0;
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(t.size());
-#pragma omp parallel for schedule(static) reduction(| : over) if (parallel && n > 4096)
-    for (std::ptrdiff_t c = 0; c < n; ++c) over |= !(-gap[c] <= limit);  // NaN gaps too
+    for (std::size_t c = 0; c < t.size(); ++c) over |= !(-gap[c] <= overlap_limit);  // NaN gaps too
     return over != 0;
   };
-  const bool scan_particles = any_non_finite();
+  const int shares = static_cast<int>(share_sphere_.size()) - 1;
+  const bool owned_split = shares > 1 && planned_generation_ == pairs_.generation() && share_sphere_.back() == np &&
+                           share_row_.back() == n_pairs;
+  const std::size_t chunks = (np + kKineticChunk - 1) / kKineticChunk;
+  kinetic_chunks_.assign(chunks, 0.0);
+  double* kinetic_partial = kinetic_chunks_.data();
+  const double* columns[4] = {reinterpret_cast<const double*>(p.position.data()), reinterpret_cast<const double*>(p.velocity.data()),
+                              reinterpret_cast<const double*>(p.force.data()),
+                              reinterpret_cast<const double*>(p.angular_velocity.data())};
+  const double* pair_gap = pairs_.gap.data();
+  int bad = 0, pair_over = 0;
+#pragma omp parallel reduction(| : bad, pair_over) if (parallel)
+  {
+    const int nt = omp_get_num_threads(), me = omp_get_thread_num();
+    auto equal_part = [&](std::size_t n, std::size_t& first, std::size_t& last) {
+      first = n * static_cast<std::size_t>(me) / static_cast<std::size_t>(nt);
+      last = n * static_cast<std::size_t>(me + 1) / static_cast<std::size_t>(nt);
+    };
+    std::size_t s0, s1, r0, r1;
+    if (owned_split && nt == shares) {
+      s0 = share_sphere_[me], s1 = share_sphere_[me + 1], r0 = share_row_[me], r1 = share_row_[me + 1];
+    } else {
+      equal_part(np, s0, s1);
+      equal_part(n_pairs, r0, r1);
+    }
+    for (const double* v : columns)
+      for (std::size_t k = 3 * s0; k < 3 * s1; ++k) bad |= !(std::fabs(v[k]) <= std::numeric_limits<double>::max());
+    for (std::size_t c = r0; c < r1; ++c) pair_over |= !(-pair_gap[c] <= overlap_limit);  // NaN gaps too
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < chunks; ++k) kinetic_partial[k] = chunk_kinetic_energy(p, k);
+  }
+  const bool scan_particles = bad != 0;
   for (std::size_t i = 0; scan_particles && i < p.owned(); ++i) {
     if (p.position[i].allFinite() && p.velocity[i].allFinite() && p.force[i].allFinite() &&
         p.angular_velocity[i].allFinite())
@@ -933,7 +957,7 @@ void Simulation::check_guards() {
                     suggest()));
   }
   auto overlap_check = [&](const ContactTable& t) {
-    if (!overlap_may_exceed(t)) return;
+    if (&t == &pairs_ ? !pair_over : !overlap_may_exceed(t)) return;
     for (std::size_t c = 0; c < t.size(); ++c) {
       if (t.gap[c] >= 0) continue;
       const Index i = t.i[c], j = t.j[c];
@@ -971,7 +995,8 @@ void Simulation::check_guards() {
   }
   // Kinetic energy that jumps by orders of magnitude within one window, with no wall moving
   // and no body force, is the signature of an explicit update past its stability limit.
-  const double ke = kinetic_energy();
+  double ke = 0;
+  for (std::size_t k = 0; k < chunks; ++k) ke += kinetic_partial[k];
   bool driven = scene_.gravity.has_value();
   for (auto& w : domain_.walls) driven = driven || !w.velocity.isZero(0.0);
   const double floor = g.energy_floor > 0 ? g.energy_floor : 1e-12 * std::max(1.0, peak_kinetic_energy_);
