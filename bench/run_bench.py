@@ -8,8 +8,9 @@ Runs, in each repetition and within the same minute: granframe dry (1 and 2 thre
 wet (capillary/richefeu + liquid/homogeneous, 1 and 2 threads), granframe dry with the peer's
 friction arithmetic (viscous_update: explicit, 1 thread), LAMMPS pair granular (1 and 2 MPI
 ranks); the one-core runs of both codes pinned, once on each of the first two cores (they need
-not be equally fast). --scaling adds periodic tilings of the packing, 8000 k^3 spheres for
-k = 1..max-k, granframe and LAMMPS once on each core (the faster kept).
+not be equally fast). --scaling adds a periodic cube of about 1000 spheres cut from the packing and relaxed, and
+periodic tilings of the packing, 8000 k^3 spheres for k = 1..max-k, granframe and LAMMPS once
+on each core (the faster kept).
 Timing only: nothing here is a test. Run it on a quiet machine.
 """
 import argparse, os, platform, re, shutil, statistics, subprocess, sys, tempfile, time
@@ -63,6 +64,45 @@ def tile_packing(src, dst, k):
     return n, nlo, nhi
 
 
+def small_packing(exe, src, dst, work):
+    """About N/8 spheres for the small end of the N-scaling: the packing's corner cube of half its
+    side, made periodic, relaxed by granframe itself. The cut is no packing across its new faces
+    (spheres overlap their new periodic neighbours by up to a diameter), so every sphere is kept
+    (same density, same sizes) and the dry law runs 20 000 steps from rest (overlap guard
+    widened) until the cube is a packing again; its coordination comes back to that of the full
+    packing within a few per cent (the table's candidate pairs per particle). Needs h5py to read
+    the snapshot: returns None without it."""
+    try:
+        import h5py
+    except ImportError:
+        return None
+    lines = open(src).read().splitlines()
+    head = lines[0].split()
+    get = lambda key: float(head[head.index(key) + 1])
+    lo, hi = get("xlo"), get("xhi")
+    h = 0.5 * (hi - lo)
+    body = [l for l in lines[1:] if l.strip() and not l.startswith("#")]
+    cube = [l for l in body if all(lo <= float(c) < lo + h for c in l.split()[:3])]
+    header = (f"# N {len(cube)} periodic_box xlo {lo:.16e} xhi {lo + h:.16e} ylo {lo:.16e} yhi {lo + h:.16e} "
+              f"zlo {lo:.16e} zhi {lo + h:.16e} columns x y z radius (SI m)\n")
+    cut = os.path.join(work, "cut.txt")
+    open(cut, "w").write(header + "\n".join(cube) + "\n")
+    scene = granframe_scene(work, cut, lo, lo + h, 20000)
+    text = open(scene).read() + "guards: {max_overlap_fraction: 2.5}\nobservers:\n  - {type: snapshot, at: end}\n"
+    open(scene, "w").write(text)
+    sh(f"{exe} run {scene} -o {work}/relax --quiet --threads 1")
+    with h5py.File(os.path.join(work, "relax", "results.h5"), "r") as f:
+        snap = f["snapshots"][sorted(f["snapshots"].keys())[-1]]["particles"]
+        x, r = snap["position"][:], snap["radius"][:]
+    with open(dst, "w") as f:
+        f.write(header)
+        for p, radius in zip(x, r):
+            w = [lo + (c - lo) % h for c in p]
+            f.write(f"{w[0]:.12e} {w[1]:.12e} {w[2]:.12e} {radius:.12e}\n")
+    shutil.rmtree(os.path.join(work, "relax"), ignore_errors=True)
+    return len(cube), lo, lo + h
+
+
 def granframe_scene(work, packing, lo, hi, steps, template="dry_periodic_8000.yaml"):
     text = open(os.path.join(HERE, template)).read()
     text = text.replace("packing8000.txt", packing)
@@ -105,7 +145,7 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--reps", type=int, default=5)
-    ap.add_argument("--scaling", action="store_true", help="also N-scaling (8000 x k^3, k = 1 .. max-k)")
+    ap.add_argument("--scaling", action="store_true", help="also N-scaling (~1000, then 8000 x k^3, k = 1 .. max-k)")
     ap.add_argument("--max-k", type=int, default=5, help="largest tiling factor k for --scaling (5: 10^6 spheres)")
     ap.add_argument("--wait-policy", default=os.environ.get("OMP_WAIT_POLICY", "auto"),
                     help="OMP_WAIT_POLICY for granframe (default auto: passive when the load average is above half "
@@ -142,6 +182,20 @@ def main():
         bar = re.search(r"([\d.]+) us per barrier", out)
         return (float(alone.group(1)), float(upd.group(1)), float(bar.group(1))) if upd and alone and bar else None
     lines_before = line_cost()
+    # What one core's memory gives (bench/memory_probe.cpp), against which the large-N passes are
+    # read: streaming read and read-modify-write bandwidth, latency of a read missing to DRAM and
+    # of one hitting the caches. On the first core, before the runs.
+    def memory_probe():
+        exe_probe = os.path.join(work, "memory_probe")
+        if subprocess.run(["g++", "-O3", "-march=native", os.path.join(HERE, "memory_probe.cpp"), "-o", exe_probe],
+                          capture_output=True).returncode != 0:
+            return None
+        out = subprocess.run(["taskset", "-c", str(sorted(os.sched_getaffinity(0))[0]), exe_probe],
+                             capture_output=True, text=True).stdout
+        got = [re.search(pat, out) for pat in (r"stream read: ([\d.]+)", r"stream rmw: ([\d.]+)",
+                                                r"random read 512 MB: ([\d.]+)", r"random read 4 MB: ([\d.]+)")]
+        return tuple(float(g.group(1)) for g in got) if all(got) else None
+    probe = memory_probe() if args.scaling else None
     lo, hi = -1.4999053947708700e-02, 1.4999053947708700e-02
     dry = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
     wet = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps, "wet_periodic_8000.yaml")
@@ -203,9 +257,14 @@ def main():
     fast = min(cores, key=lambda c: m[gf_key("dry", 1, c)][0])  # the faster core (dry, one thread)
     scaling = []
     if args.scaling:
-        for k in range(1, args.max_k + 1):
+        for k in range(0, args.max_k + 1):
             pk = os.path.join(work, f"packing_{k}.txt")
-            n, nlo, nhi = tile_packing(os.path.join(work, "packing8000.txt"), pk, k)
+            src = os.path.join(work, "packing8000.txt")
+            made = small_packing(exe, src, pk, work) if k == 0 else tile_packing(src, pk, k)
+            if made is None:
+                print("bench: no h5py for this interpreter (use /usr/bin/python3): N-scaling starts at 8000")
+                continue
+            n, nlo, nhi = made
             steps = max(20, int(args.steps * 8000 / n))
             sc = granframe_scene(work, pk, nlo, nhi, steps)
             # On each core, the faster kept: one run per N is exposed to a slow spell of the core.
@@ -260,6 +319,10 @@ def main():
                       "one-thread run: "
                       + "; ".join(f"{c[1]:.0f} us, {a / b:.2f}" for c, a, b in
                                   zip(rep_line_cost, rows[gf_key("dry", 1, fast)], rows[gf_key("dry", 2, None)])) + "."]
+    if probe:
+        lines += ["", f"One core's memory (bench/memory_probe.cpp, core {cores[0]}, before the runs): streaming reads "
+                  f"{probe[0]:.1f} GB/s, read-modify-write {probe[1]:.1f} GB/s (24 bytes a double), dependent reads at "
+                  f"random {probe[2]:.0f} ns over 512 MB and {probe[3]:.1f} ns over 4 MB."]
     if len(cores) == 2:
         a, b = cores
         ga, gb = m[gf_key("dry", 1, a)][0], m[gf_key("dry", 1, b)][0]
@@ -321,7 +384,14 @@ def main():
                           "lines; granframe's threads still share the ghost and hand-over buffers. And the two cores need not be equally fast (the "
                           "one-core runs above, per core): with equal shares the slower core sets the pace, which "
                           "bounds the speed-up against the faster core's one-thread run; moving the share boundaries "
-                          "to even out the threads' geometry times did not help (docs/performance.md, sixth round).")
+                          "to even out the threads' geometry times did not help (docs/performance.md, sixth round). "
+                          "Timed per thread (tenth round), each thread's geometry rows cost about 1.6 x a one-thread "
+                          "run's per row, on both cores, while two one-thread runs side by side on the two cores do "
+                          "not slow each other, and the geometry's 2-thread code run on one core costs only 8 % more than its "
+                          "one-thread code: the loss comes with the two threads running at once, which points at what "
+                          "they share (ghost records and hand-overs written by one core and read by the other in the "
+                          "same step; prefetching the ghost records took 5 % off the geometry) rather than at the cores' "
+                          "caches or memory; without hardware counters the VM does not say more.")
         else:
             limits.append("- **2 threads**: every per-contact and per-particle loop is parallel (bit-identical for any "
                           "thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
@@ -337,18 +407,29 @@ def main():
                       "against 1).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         tls = [s[5] for s in scaling]
-        limits.append("- **N-scaling**: flat up to the N whose working set (about 1 kB per sphere) still fits the caches; "
-                      "beyond, every pass streams its columns from DRAM and the random reads of particle j miss the caches "
-                      "and the TLB (4 kB pages): about 400 bytes of columns per row and step (counted from the columns "
-                      "each pass touches) make the passes bandwidth-bound. The scatter (and, below AVX-512, the geometry) prefetches sphere j's data once "
-                      "those arrays outgrow the L2 (seventh round: -17 % at 216 000 spheres; the AVX-512 geometry is "
-                      "faster without); running the passes chunk by chunk does "
-                      "not help at 512 000 spheres, huge pages (GLIBC_TUNABLES=glibc.malloc.hugetlb=1) give 0-10 % "
-                      "(docs/performance.md). LAMMPS on the same tilings and cores grows by "
-                      f"{max(tls) / min(tls):.2f} x over the same range (the table): leaving the caches costs both codes; "
-                      f"granframe takes {scaling[0][2] / scaling[0][5]:.2f} x LAMMPS's time at N = {scaling[0][0]}, whose "
-                      f"working set fits the caches, and {scaling[-1][2] / scaling[-1][5]:.2f} x at N = {scaling[-1][0]}, "
-                      "where both stream from DRAM and granframe's passes move more bytes than LAMMPS's one.")
+        n_big, _, t_big, _, nb_big, tl_big = scaling[-1]
+        s8 = next(s for s in scaling if s[0] == 8000)
+        rows_big = float(nb_big[2]) / 2 * n_big if nb_big else 3.77 * n_big
+        # Bytes a step moves, counted from the arrays each pass touches (docs/performance.md,
+        # ninth and tenth rounds): ~400 per pair row (columns) and ~370 per sphere (integrator).
+        rate = (400 * rows_big + 370 * n_big) / (t_big * n_big) / 1e9
+        probe_text = (f"bench/memory_probe.cpp on the first core: {probe[0]:.0f} GB/s streaming reads, {probe[1]:.0f} GB/s "
+                      f"read-modify-write; a read at random {probe[2]:.0f} ns over 512 MB, {probe[3]:.0f} ns over 4 MB"
+                      if probe else "bench/memory_probe.cpp did not build")
+        limits.append("- **N-scaling**: the step is fast while its working set (about 1 kB per sphere) fits the caches: "
+                      f"at N = 8000 granframe takes {s8[2] / s8[5]:.2f} x LAMMPS's time. Beyond, the passes are not bound by "
+                      f"the memory bandwidth: at N = {n_big} a step moves about {rate:.0f} GB/s (counted: ~400 bytes of "
+                      "columns per pair row, ~370 per sphere for the integrator), well below what the core streams ("
+                      f"{probe_text}). What costs is reading sphere j: a one-off run with every row's j replaced by i + 1 "
+                      "(physics wrong, timing only) halved the geometry at 216 000 spheres and took 7 % off it at 8000. "
+                      "Which level of the caches those reads miss cannot be counted here (the VM exposes no hardware "
+                      "counters), and none of the remedies tried moved it (docs/performance.md, tenth round): prefetching "
+                      "sphere j for the rows whose j lies far from i in the Morton order, prefetching the output lines "
+                      "for writing, huge pages (each within 2 %), non-temporal stores of the geometry's columns, one "
+                      "packed record per sphere for the geometry (both slower), the Hilbert order instead of the Morton order (within 5 %); earlier rounds: chunked passes (no gain), "
+                      "prefetching j in the scatter (kept: -17 % at 216 000). LAMMPS on the same packings and cores grows "
+                      f"by {max(tls) / min(tls):.2f} x over the same range: leaving the caches costs both codes; granframe "
+                      f"takes {t_big / tl_big:.2f} x LAMMPS's time at N = {n_big}.")
     if len(scaling) >= 2 and 1024 * (scaling[-1][3] - scaling[-2][3]) / (scaling[-1][0] - scaling[-2][0]) > 1000:
         limits.append("- **memory**: the contact table is about 70 % of it (3.8 candidate pairs per sphere, each with keys, "
                       "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags and the "
@@ -369,12 +450,15 @@ def main():
                           "fastest run):", "", "```", profile[(label, threads)][1], "```"]
     if scaling:
         lines += ["", "## N-scaling (dry, 1 thread)", "",
-                  "Periodic k x k x k tilings of the packing (same density, same contacts per particle); steps = "
+                  "Periodic k x k x k tilings of the packing (same density, same contacts per particle)"
+                  + (f", and below them its corner cube of half the side, {scaling[0][0]} spheres, made periodic and "
+                     "relaxed by 20 000 steps of the dry law (bench/run_bench.py: small_packing)"
+                     if scaling[0][0] < 8000 else "") + "; steps = "
                   f"max(20, {args.steps} x 8000 / N); one run pinned on each core, the faster kept.", "",
                   "| N | steps | s per particle-step | vs N = 8000 | LAMMPS 1 rank | LAMMPS vs N = 8000 | granframe / LAMMPS "
                   "| peak RSS (kB) | RSS per particle (B) | candidate pairs per particle |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
-        t0, tl0 = scaling[0][2], scaling[0][5]
+        t0, tl0 = next((s[2], s[5]) for s in scaling if s[0] == 8000)
         for n, steps, t, r, nb, tl in scaling:
             lines.append(f"| {n} | {steps} | {t:.3g} | {t / t0:.2f} | {tl:.3g} | {tl / tl0:.2f} | {t / tl:.2f} | {r} | "
                          f"{1024 * r / n:.0f} | {nb[2] if nb else '?'} |")
