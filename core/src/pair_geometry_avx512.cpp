@@ -39,7 +39,7 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
   std::size_t c = b;
   // A ghost record was written by the other core in this step: its read waits for the line to
   // come over, so the record of the ghost row eight ahead is asked for now (geometry at 2
-  // threads -5 %: docs/performance.md, tenth round).
+  // threads -1 to -5 %: docs/performance.md, tenth round).
   constexpr std::uint32_t kGhostAhead = 8;
   for (; c + 8 <= e; c += 8) {
     if constexpr (Ghosts)

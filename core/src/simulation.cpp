@@ -637,8 +637,8 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
     for (int a = 0; a < 6; ++a) s[a] += load[6 * f + a];
   };
   // Earlier shares' rows first (a foreign list is in table order). Only the spheres that other
-  // shares' rows name have a foreign list: visited through their list, not by a test per sphere
-  // (on two threads the test cost more than the hand-over itself: docs/performance.md, tenth round).
+  // shares' rows name have a foreign list: visited through their list rather than by a test per
+  // sphere (assembly at 2 threads -5 %: docs/performance.md, tenth round).
   for (std::size_t i = p0; i < p1; ++i) {
     double* s = sum + 6 * i;
     s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
@@ -857,23 +857,28 @@ void Simulation::step() {
 // guard check and series row, made them travel between the cores).
 namespace {
 constexpr std::size_t kKineticChunk = 1024;
+std::size_t kinetic_chunk_count(const ParticleStore& p) { return (p.owned() + kKineticChunk - 1) / kKineticChunk; }
 double chunk_kinetic_energy(const ParticleStore& p, std::size_t k) {
   double e = 0;
   for (std::size_t i = k * kKineticChunk; i < std::min(p.owned(), (k + 1) * kKineticChunk); ++i)
     e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() + 0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
   return e;
 }
+// The chunks' partial sums in chunk order (kinetic_energy, check_guards).
+double sum_in_order(const std::vector<double>& partial) {
+  double e = 0;
+  for (double v : partial) e += v;
+  return e;
+}
 }  // namespace
 
 double Simulation::kinetic_energy() const {
-  const std::size_t n = particles_.owned(), chunks = (n + kKineticChunk - 1) / kKineticChunk;
+  const std::size_t chunks = kinetic_chunk_count(particles_);
   kinetic_chunks_.assign(chunks, 0.0);
   double* partial = kinetic_chunks_.data();
-#pragma omp parallel for schedule(static) if (n > 4096)
+#pragma omp parallel for schedule(static) if (particles_.owned() > 4096)
   for (std::size_t k = 0; k < chunks; ++k) partial[k] = chunk_kinetic_energy(particles_, k);
-  double e = 0;
-  for (std::size_t k = 0; k < chunks; ++k) e += partial[k];
-  return e;
+  return sum_in_order(kinetic_chunks_);
 }
 
 // Half the tightest stability bound (a margin for the largest pair) or the tightest accuracy
@@ -914,7 +919,7 @@ void Simulation::check_guards() {
   const int shares = static_cast<int>(share_sphere_.size()) - 1;
   const bool owned_split = shares > 1 && planned_generation_ == pairs_.generation() && share_sphere_.back() == np &&
                            share_row_.back() == n_pairs;
-  const std::size_t chunks = (np + kKineticChunk - 1) / kKineticChunk;
+  const std::size_t chunks = kinetic_chunk_count(p);
   kinetic_chunks_.assign(chunks, 0.0);
   double* kinetic_partial = kinetic_chunks_.data();
   const double* columns[4] = {reinterpret_cast<const double*>(p.position.data()), reinterpret_cast<const double*>(p.velocity.data()),
@@ -956,8 +961,8 @@ void Simulation::check_guards() {
                     p.velocity[i][0], p.velocity[i][1], p.velocity[i][2], p.force[i][0], p.force[i][1], p.force[i][2], ctx_->dt,
                     suggest()));
   }
-  auto overlap_check = [&](const ContactTable& t) {
-    if (&t == &pairs_ ? !pair_over : !overlap_may_exceed(t)) return;
+  auto overlap_check = [&](const ContactTable& t, bool may_exceed) {
+    if (!may_exceed) return;
     for (std::size_t c = 0; c < t.size(); ++c) {
       if (t.gap[c] >= 0) continue;
       const Index i = t.i[c], j = t.j[c];
@@ -974,8 +979,8 @@ void Simulation::check_guards() {
                       t.normal_force(c), t.relative_velocity[c].dot(t.normal[c]), suggest()));
     }
   };
-  overlap_check(pairs_);
-  overlap_check(wall_contacts_);
+  overlap_check(pairs_, pair_over != 0);
+  overlap_check(wall_contacts_, overlap_may_exceed(wall_contacts_));
   if (g.leave_domain && scene_.has_box) {
     double rmax = 0;
     for (double r : p.radius) rmax = std::max(rmax, r);
@@ -995,8 +1000,7 @@ void Simulation::check_guards() {
   }
   // Kinetic energy that jumps by orders of magnitude within one window, with no wall moving
   // and no body force, is the signature of an explicit update past its stability limit.
-  double ke = 0;
-  for (std::size_t k = 0; k < chunks; ++k) ke += kinetic_partial[k];
+  const double ke = sum_in_order(kinetic_chunks_);
   bool driven = scene_.gravity.has_value();
   for (auto& w : domain_.walls) driven = driven || !w.velocity.isZero(0.0);
   const double floor = g.energy_floor > 0 ? g.energy_floor : 1e-12 * std::max(1.0, peak_kinetic_energy_);

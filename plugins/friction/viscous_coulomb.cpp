@@ -51,17 +51,18 @@ inline Sliding slide(double nx, double ny, double nz, double vx, double vy, doub
   return r;
 }
 
+// The pair table's columns the friction pass reads and writes.
+struct SlideColumns {
+  const double *gap, *normal, *rel_v, *reduced_mass, *compliance;
+  const Index *ti, *tj;
+  double *fn_contact, *ft, *mobilisation;
+};
 // The block kernel's operations for eight consecutive rows at a time in AVX-512 registers:
 // the columns loaded whole (three vectors hold eight rows of a three-component column), the
 // law's expressions lane by lane in the scalar order (simd::min(a, b) is _mm512_min_pd(b, a),
 // simd::max(0, x) is _mm512_max_pd(x, 0): the same operand returned for NaN and signed zeros),
 // the results stored whole; the same bits as the block kernel (tests/unit/test_thread_determinism.cpp
 // runs every level). Returns how many rows it took (whole groups of eight).
-struct SlideColumns {
-  const double *gap, *normal, *rel_v, *reduced_mass, *compliance;
-  const Index *ti, *tj;
-  double *fn_contact, *ft, *mobilisation;
-};
 #if GRANFRAME_SIMD_ROWS
 template <bool Limited, bool Fused>
 __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t slide_rows_avx512(
