@@ -4,6 +4,7 @@
 #pragma once
 #include <granframe/types.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -35,11 +36,18 @@ inline RowGeometry row_geometry(double dx, double dy, double dz, double ri, doub
   r.rz = dvz - (sx * r.ny - sy * r.nx);
   return r;
 }
+// The force columns are null where this step's geometry leaves them alone
+// (Simulation::plan_force_columns).
 struct RowOutputs {
   double* gap;
   std::uint8_t* active;
   double *normal, *rel_v, *fn_contact, *fn_cohesion, *ft;
 };
+inline void clear_forces(const RowOutputs& out, std::size_t b, std::size_t e) {
+  if (out.fn_contact) std::fill(out.fn_contact + b, out.fn_contact + e, 0.0);
+  if (out.fn_cohesion) std::fill(out.fn_cohesion + b, out.fn_cohesion + e, 0.0);
+  if (out.ft) std::fill(out.ft + 3 * b, out.ft + 3 * e, 0.0);
+}
 inline void store_row_geometry(std::size_t c, const RowGeometry& r, const RowOutputs& out) {
   double* __restrict gap = out.gap;
   std::uint8_t* __restrict active = out.active;
@@ -110,7 +118,7 @@ inline void one_row(const RowInputs& in, const RowOutputs& out, std::size_t c, G
 // three components loaded as one vector and transposed in registers, where the staged block
 // kernel moves every component through memory one by one (docs/performance.md, ninth round).
 // The same operations in the same order as row_geometry, lane by lane: the same bits. Clears
-// the rows' force slots as the block kernel does. Call only where simd::level() is avx512.
+// the rows' force slots as the block kernel does (clear_forces). Call only where simd::level() is avx512.
 void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost);
 
 }  // namespace granframe::pair_geometry

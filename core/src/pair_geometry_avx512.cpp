@@ -108,9 +108,7 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
     store_rows(out.rel_v + 3 * c, {rx, ry, rz});
   }
   for (; c < e; ++c) one_row(in, out, c, Ghosts ? ghost : nullptr);
-  std::fill(out.fn_contact + b, out.fn_contact + e, 0.0);
-  std::fill(out.fn_cohesion + b, out.fn_cohesion + e, 0.0);
-  std::fill(out.ft + 3 * b, out.ft + 3 * e, 0.0);
+  clear_forces(out, b, e);
 }
 #undef GF_AVX512
 }  // namespace

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -347,9 +348,9 @@ void Simulation::compute_geometry(ContactTable& t) {
                          t.active.data(),
                          reinterpret_cast<double*>(t.normal.data()),
                          reinterpret_cast<double*>(t.relative_velocity.data()),
-                         t.fn_contact.data(),
-                         t.fn_cohesion.data(),
-                         reinterpret_cast<double*>(t.ft.data())};
+                         clear_columns_ & Interaction::fn_contact_column ? t.fn_contact.data() : nullptr,
+                         clear_columns_ & Interaction::fn_cohesion_column ? t.fn_cohesion.data() : nullptr,
+                         clear_columns_ & Interaction::ft_column ? reinterpret_cast<double*>(t.ft.data()) : nullptr};
     const double Lx = L[0], Ly = L[1], Lz = L[2];
     const pair_geometry::RowInputs in{x, v, w, radius, ti, tj, shift, Lx, Ly, Lz};
     const simd::Level level = simd::level();
@@ -358,8 +359,7 @@ void Simulation::compute_geometry(ContactTable& t) {
 #pragma omp parallel for schedule(static) if (n > 4096)
       for (std::size_t c = 0; c < n; ++c) {
         pair_geometry::one_row(in, out, c, nullptr);
-        out.fn_contact[c] = out.fn_cohesion[c] = 0.0;
-        out.ft[3 * c] = out.ft[3 * c + 1] = out.ft[3 * c + 2] = 0.0;
+        pair_geometry::clear_forces(out, c, c + 1);
       }
       return;
     }
@@ -416,9 +416,7 @@ void Simulation::compute_geometry(ContactTable& t) {
                            o);
       // The rows' force slots cleared for the laws to fill: ContactTable::begin_step's work for
       // the pair table, in this pass instead of one more over 41 bytes a row.
-      std::fill(o.fn_contact + b, o.fn_contact + e, 0.0);
-      std::fill(o.fn_cohesion + b, o.fn_cohesion + e, 0.0);
-      std::fill(o.ft + 3 * b, o.ft + 3 * e, 0.0);
+      pair_geometry::clear_forces(o, b, e);
     };
     // At AVX-512, the rows eight at a time in registers (pair_geometry_avx512.cpp), without the
     // staging: faster at every N measured, prefetching or not (docs/performance.md, ninth round).
@@ -626,7 +624,7 @@ void pack_handover(int share, const Handover& h, const PairForceColumns& cols, c
 template <bool Foreign, bool Prefetch>
 void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const Index* __restrict ti, const Index* __restrict tj,
                    const double* __restrict radius, const Handover& h, double* __restrict sum, double* __restrict pf,
-                   double* __restrict pt, std::size_t ahead, bool wide) {
+                   double* __restrict pt, std::size_t ahead, bool wide, bool set) {
   const std::size_t p0 = span.sphere_begin, p1 = span.sphere_end, r0 = span.row_begin, r1 = span.row_end;
   const std::uint32_t* __restrict foreign_start = h.foreign_start;
   const std::uint32_t* __restrict foreign_row = h.foreign_row;
@@ -670,15 +668,25 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
       for (std::uint32_t f = foreign_start[i]; f < foreign_start[i + 1]; ++f)
         if (foreign_row[f] >= r1 && load_active[f]) add_handed_over(sum + 6 * i, f);
     }
-  for (std::size_t i = p0; i < p1; ++i) {
-    const double* s = sum + 6 * i;
-    pf[3 * i] += s[0];
-    pf[3 * i + 1] += s[1];
-    pf[3 * i + 2] += s[2];
-    pt[3 * i] += s[3];
-    pt[3 * i + 1] += s[4];
-    pt[3 * i + 2] += s[5];
-  }
+  // `set`: the forces were not cleared (nothing wrote them this step): 0.0 + s, the same bits.
+  if (set)
+    for (std::size_t i = p0; i < p1; ++i) {
+      const double* s = sum + 6 * i;
+      for (int a = 0; a < 3; ++a) {
+        pf[3 * i + a] = 0.0 + s[a];
+        pt[3 * i + a] = 0.0 + s[3 + a];
+      }
+    }
+  else
+    for (std::size_t i = p0; i < p1; ++i) {
+      const double* s = sum + 6 * i;
+      pf[3 * i] += s[0];
+      pf[3 * i + 1] += s[1];
+      pf[3 * i + 2] += s[2];
+      pt[3 * i] += s[3];
+      pt[3 * i + 1] += s[4];
+      pt[3 * i + 2] += s[5];
+    }
 }
 }  // namespace
 
@@ -703,10 +711,19 @@ void Simulation::scatter_forces() {
   // At AVX-512 the rows' loads eight at a time in vectors (pair_scatter_avx512.cpp): faster at
   // every N measured (docs/performance.md, ninth round).
   const bool wide = simd::level() == simd::Level::avx512;
+  // The shares cover every sphere of the plan; a sphere added since has no share: then the
+  // forces are cleared here after all.
+  const bool set = scatter_sets_forces_ && !share_sphere_.empty() && share_sphere_.back() == p.size();
+  if (scatter_sets_forces_ && !set) particles_.clear_forces();
+  const bool capture = capture_events_;
+  if (capture) share_events_.resize(shares);
+  events_captured_ = capture;
+  captured_generation_ = t.generation();
   if (shares == 1) {
     // A template parameter: the test in the loop, even never taken, cost 10 % of the scatter.
-    if (ahead) scatter_share<false, true>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide);
-    else scatter_share<false, false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide);
+    if (ahead) scatter_share<false, true>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide, set);
+    else scatter_share<false, false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide, set);
+    if (capture) capture_share_events(0);
     return;
   }
   // Should the runtime give fewer threads than planned, a thread takes several shares: same sums.
@@ -718,9 +735,59 @@ void Simulation::scatter_forces() {
     const int n = omp_get_num_threads();
     for (int k = omp_get_thread_num(); k < shares; k += n) pack_handover(k, h, cols, t.j.data(), p.radius.data());
 #pragma omp barrier
-    for (int k = omp_get_thread_num(); k < shares; k += n)
-      if (ahead) scatter_share<true, true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide);
-      else scatter_share<true, false>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide);
+    for (int k = omp_get_thread_num(); k < shares; k += n) {
+      if (ahead) scatter_share<true, true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide, set);
+      else scatter_share<true, false>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide, set);
+      if (capture) capture_share_events(k);
+    }
+  }
+}
+
+// The made and broken contacts among a share's rows, by the thread that owns them, while its
+// rows' `active` flags are in its cache: read on the main thread after the step, half of them
+// came over from the other core (the events' slot, 3.4 us of a 2-thread step, cost the step
+// about 4 %: docs/performance.md, tenth and eleventh rounds). was_active is brought up to date
+// here, which ContactTable::end_step would do after the contact_events phase: no component
+// between the two changes `active` without `was_active` (ContactTable). Flags eight at a time;
+// only the words that differ are looked at (a few rows change a step).
+void Simulation::capture_share_events(int share) {
+  ShareEvents& ev = share_events_[share];
+  ev.made.clear();
+  ev.broken.clear();
+  const std::size_t b = share_row_[share], e = share_row_[share + 1];
+  std::uint8_t* __restrict active = pairs_.active.data();
+  std::uint8_t* __restrict was = pairs_.was_active.data();
+  if (b == e || std::memcmp(active + b, was + b, e - b) == 0) return;
+  auto look = [&](std::size_t k) {
+    if (active[k] == was[k]) return;
+    (active[k] ? ev.made : ev.broken).push_back(k);
+    was[k] = active[k];
+  };
+  std::size_t c = b;
+  for (; c + 8 <= e; c += 8) {
+    std::uint64_t x, y;
+    std::memcpy(&x, active + c, 8);
+    std::memcpy(&y, was + c, 8);
+    if (x != y)
+      for (std::size_t k = c; k < c + 8; ++k) look(k);
+  }
+  for (; c < e; ++c) look(c);
+}
+
+// The pair table's events of this step: the shares' captures in share order (ascending rows,
+// as ContactTable::detect_events lists them), or the table's own comparison.
+void Simulation::detect_pair_events() {
+  // A component that rebuilt the table after the interaction phase: its rows are compared anew.
+  if (events_captured_ && captured_generation_ != pairs_.generation()) events_captured_ = false;
+  if (!events_captured_) {
+    pairs_.detect_events();
+    return;
+  }
+  pairs_.made.clear();
+  pairs_.broken.clear();
+  for (const ShareEvents& ev : share_events_) {
+    pairs_.made.insert(pairs_.made.end(), ev.made.begin(), ev.made.end());
+    pairs_.broken.insert(pairs_.broken.end(), ev.broken.begin(), ev.broken.end());
   }
 }
 
@@ -738,7 +805,8 @@ void Simulation::assemble_wall_forces() {
 }
 
 void Simulation::interaction_phase() {
-  // The pair table's force slots are cleared by compute_geometry, in its pass.
+  // The pair table's force slots are cleared by compute_geometry, in its pass, those that a
+  // law writes and does not take whole (plan_force_columns).
   auto t0 = Clock::now();
   wall_contacts_.begin_step();
   timers_.add(t_reset_, since(t0));
@@ -746,10 +814,11 @@ void Simulation::interaction_phase() {
   t0 = Clock::now();
   // A component may rebuild the table between neighbour builds (the liquid adds its bonds).
   if (planned_generation_ != pairs_.generation()) plan_assembly();
+  absorb_laws();
+  plan_force_columns();
   compute_geometry(pairs_);
   compute_geometry(wall_contacts_);
   timers_.add(t_geometry_, since(t0));
-  absorb_laws();
   for (std::size_t k = 0; k < interactions_.size(); ++k) {
     Interaction* law = interactions_[k];
     t0 = Clock::now();
@@ -795,6 +864,31 @@ void Simulation::absorb_laws() {
     if (absorbed_[k] && absorbs_[k]) throw std::logic_error(interactions_[k]->type() + " both absorbs earlier laws and is absorbed");
 }
 
+// Which of the pair table's force columns the geometry clears this step: those whose first
+// writer among the laws that run (in stack order) does not take them whole
+// (Interaction::take_force_columns), and, once after each rebuild, those that no law writes.
+// Clearing is a pass of stores over 40 bytes a row; a law that sets every row anyway saves it
+// (docs/performance.md, eleventh round).
+void Simulation::plan_force_columns() {
+  unsigned written = 0, clear = 0;
+  for (std::size_t k = 0; k < interactions_.size(); ++k) {
+    if (absorbed_[k]) continue;  // its absorber's force_columns() speaks for it
+    Interaction* law = interactions_[k];
+    const unsigned writes = law->force_columns() & Interaction::all_force_columns;
+    const unsigned first = writes & ~written;
+    const unsigned taken = first ? law->take_force_columns(*ctx_, first) & first : 0u;
+    clear |= first & ~taken;
+    written |= writes;
+  }
+  const unsigned unwritten = Interaction::all_force_columns & ~written;
+  if (zero_generation_ != pairs_.generation()) zero_columns_ = 0;
+  zero_columns_ &= unwritten;  // a column some law writes now no longer holds 0
+  clear |= unwritten & ~zero_columns_;
+  zero_columns_ |= unwritten;  // cleared by this step's geometry, or already
+  zero_generation_ = pairs_.generation();
+  clear_columns_ = clear;
+}
+
 void Simulation::run_phase(Phase phase) {
   for (auto* c : schedule_[static_cast<int>(phase)]) {
     const auto t0 = Clock::now();
@@ -827,19 +921,26 @@ void Simulation::step() {
   neighbour_phase();
   timers_.add(t_neighbour_, since(t0));
   t0 = Clock::now();
-  particles_.clear_forces();
+  // With nothing in pre_force, the scatter is the first to write the spheres' forces: it sets
+  // them instead of adding to cleared ones (scatter_forces).
+  scatter_sets_forces_ = schedule_[static_cast<int>(Phase::pre_force)].empty();
+  if (!scatter_sets_forces_) particles_.clear_forces();
   timers_.add(t_reset_, since(t0));
   run_phase(Phase::pre_force);
+  capture_events_ = true;
   interaction_phase();
+  capture_events_ = false;
+  scatter_sets_forces_ = false;
   run_phase(Phase::post_force);
   run_phase(Phase::integrate_second);
   t0 = Clock::now();
-  pairs_.detect_events();
+  detect_pair_events();
   wall_contacts_.detect_events();
   timers_.add(t_events_, since(t0));
   run_phase(Phase::contact_events);
   t0 = Clock::now();
-  pairs_.end_step();
+  if (!events_captured_) pairs_.end_step();  // else was_active is already active
+  events_captured_ = false;
   wall_contacts_.end_step();
   timers_.add(t_events_, since(t0));
   run_phase(Phase::post_step);

@@ -94,6 +94,8 @@ class Simulation {
   // Whether a later law computed interactions[k] in its own pass over the pair table in the
   // last interaction phase (Interaction::absorb).
   bool law_absorbed(std::size_t k) const { return k < absorbed_.size() && absorbed_[k]; }
+  // The pair table's force columns this step's geometry cleared (Interaction::ForceColumn bits).
+  unsigned cleared_force_columns() const { return clear_columns_; }
   ContactTable& wall_contacts() { return wall_contacts_; }
   Domain& domain() { return domain_; }
   const Scene& scene() const { return scene_; }
@@ -123,6 +125,7 @@ class Simulation {
   void neighbour_phase(bool force_rebuild = false);
   void interaction_phase();
   void absorb_laws();
+  void plan_force_columns();
   void compute_geometry(ContactTable& t);
   void assemble_forces();
   void scatter_forces();
@@ -195,6 +198,24 @@ class Simulation {
   // it changes); per law whether a later law absorbs it this step.
   std::vector<std::uint64_t> absorbs_, absorbs_logged_;
   std::vector<std::uint8_t> absorbed_;
+  // The pair table's force columns (Interaction::ForceColumn bits) the geometry clears this
+  // step (plan_force_columns); those known to hold 0 since the clear after the table's
+  // generation `zero_generation_`, no law writing them.
+  unsigned clear_columns_ = Interaction::all_force_columns, zero_columns_ = 0;
+  // The pair table's made and broken contacts of a step, found per row share by the thread that
+  // scattered its forces (capture_share_events), which also brings was_active up to date;
+  // `capture_events_`: in a step (not at set-up), `events_captured_`: done for this step.
+  struct alignas(64) ShareEvents {
+    std::vector<std::size_t> made, broken;
+  };
+  std::vector<ShareEvents> share_events_;
+  bool capture_events_ = false, events_captured_ = false;
+  // In a step with nothing in pre_force: the spheres' forces were not cleared, the scatter sets them.
+  bool scatter_sets_forces_ = false;
+  std::uint64_t captured_generation_ = 0;
+  void capture_share_events(int share);
+  void detect_pair_events();
+  std::uint64_t zero_generation_ = ~std::uint64_t{0};
   std::vector<Component*> boundaries_;
   Component* liquid_ = nullptr;
   std::vector<ObserverSlot> observers_;

@@ -101,6 +101,7 @@ class BridgeLaw : public Interaction {
   // Writes fn_cohesion and active only: a friction law after it may compute the elastic and
   // damping laws before it in its own pass.
   NormalForm normal_form() const override { return {NormalForm::none, 0.0}; }
+  unsigned force_columns() const override { return fn_cohesion_column; }
 
  protected:
   // Cold paths only (distribution, advice); the contact loop calls the final class directly.

@@ -17,6 +17,12 @@ void ElasticLinear::declare(Declaration& d) {
 
 void ElasticLinear::configure(const Params& p) { kn_ = p.real("kn"); }
 
+// The first law to write fn_contact sets every row when no material filter leaves rows out.
+unsigned ElasticLinear::take_force_columns(const Context&, unsigned may) {
+  takes_fn_ = material_filter.empty() && (may & fn_contact_column);
+  return takes_fn_ ? fn_contact_column : 0u;
+}
+
 void ElasticLinear::compute(Context& ctx, ContactBatch& b) {
   auto& t = b.table;
   const double* __restrict gap = t.gap.data();
@@ -25,11 +31,16 @@ void ElasticLinear::compute(Context& ctx, ContactBatch& b) {
   const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
   if (material_filter.empty()) {
     // min(gap, 0) instead of a branch: the loop vectorises, and adds exactly 0 out of overlap.
-    // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
+    // Each thread on the kernel's share of the rows (ContactTable::thread_rows). Taken from the
+    // kernel (take_force_columns), the column is set as 0.0 - ...: the bits of the sum.
+    const bool set = takes_fn_ && !b.walls;
     simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
       const double* __restrict g = gap;
       double* __restrict f = fn;
-      for (std::size_t c = first; c < last; ++c) f[c] -= kn * simd::min(g[c], 0.0);
+      if (set)
+        for (std::size_t c = first; c < last; ++c) f[c] = 0.0 - kn * simd::min(g[c], 0.0);
+      else
+        for (std::size_t c = first; c < last; ++c) f[c] -= kn * simd::min(g[c], 0.0);
     });
     return;
   }

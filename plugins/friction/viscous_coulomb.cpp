@@ -67,7 +67,7 @@ struct SlideColumns {
 template <bool Limited, bool Fused>
 __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t slide_rows_avx512(
     const SlideColumns& col, std::size_t b, std::size_t m, double mu, double gamma_t, double rate_limit, double dt,
-    double kn, double dashpot) {
+    double kn, double dashpot, bool set_ft) {
   using simd::avx512::deinterleave;
   using simd::avx512::Lanes;
   const __m512d zero = _mm512_setzero_pd(), not_in_cone = _mm512_set1_pd(kNotInCone);
@@ -115,20 +115,22 @@ __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t slide_rows_avx5
     const __m512d scale = _mm512_div_pd(_mm512_min_pd(coulomb, viscous), speed);
     const __m512d applied = _mm512_maskz_mov_pd(static_cast<__mmask8>(moving & in_contact), scale);
     _mm512_storeu_pd(col.mobilisation + c, _mm512_maskz_mov_pd(in_contact, mobilisation));
-    // ft += applied * s, added in the column's own layout: the same sums element by element.
+    // ft += applied * s, added in the column's own layout: the same sums element by element
+    // (set_ft: to 0.0, the cleared column's value, without reading it).
     const Lanes f{_mm512_mul_pd(applied, sx), _mm512_mul_pd(applied, sy), _mm512_mul_pd(applied, sz)};
     double rows[24];
     simd::avx512::store_rows(rows, f);
     for (int q = 0; q < 3; ++q)
       _mm512_storeu_pd(col.ft + 3 * c + 8 * q,
-                       _mm512_add_pd(_mm512_loadu_pd(col.ft + 3 * c + 8 * q), _mm512_loadu_pd(rows + 8 * q)));
+                       _mm512_add_pd(set_ft ? zero : _mm512_loadu_pd(col.ft + 3 * c + 8 * q), _mm512_loadu_pd(rows + 8 * q)));
     if constexpr (Fused) _mm512_storeu_pd(col.fn_contact + c, fn);
   }
   return k;
 }
 #else
 template <bool Limited, bool Fused>
-std::size_t slide_rows_avx512(const SlideColumns&, std::size_t, std::size_t, double, double, double, double, double, double) {
+std::size_t slide_rows_avx512(const SlideColumns&, std::size_t, std::size_t, double, double, double, double, double, double,
+                              bool) {
   return 0;  // no AVX-512 forms in this build: the block kernel takes every row
 }
 #endif
@@ -194,6 +196,18 @@ class ViscousCoulomb final : public Interaction {
     if (spring < 0 || dashpot < 0) return 0;
     fused_ = true;
     return std::uint64_t{1} << spring | std::uint64_t{1} << dashpot;
+  }
+
+  // ft, and fn_contact where it computes the spring and the dashpot (absorb).
+  unsigned force_columns() const override { return ft_column | (fused_ ? fn_contact_column : 0u); }
+  // Its pass over every row sets ft (and fn_contact, fused) on each of them: it takes them from
+  // the kernel when it expects that pass this step. A recount that turns to the list of the rows
+  // in overlap (which leaves the others alone) clears them itself (compute).
+  unsigned take_force_columns(const Context& ctx, unsigned may) override {
+    taken_ = 0;
+    if (!material_filter.empty() || (lists(ctx) && list_kept_)) return 0;
+    taken_ = may & force_columns();
+    return taken_;
   }
 
   void setup(Context& ctx) override {
@@ -272,8 +286,10 @@ class ViscousCoulomb final : public Interaction {
       // their expressions and order, from fn_contact = 0: fn = 0 - kn min(gap, 0), then
       // fn += gap < 0 ? (-c sqrt(m)) (v . n) : 0; the rows it does not visit (not listed: out
       // of overlap) keep the 0 the kernel wrote, which is also what the two laws leave there.
+      const unsigned taken = walls ? 0u : taken_;
       auto slide_rows = [&]<bool Limited, bool Fused>(std::size_t first, std::size_t last, const std::uint32_t* list) {
         const auto& shares = list ? list_positions : t.thread_rows;
+        const bool set_ft = !list && (taken & ft_column);
         const bool wide = simd::level() == simd::Level::avx512;  // normal and rel_v by simd_rows.hpp
         const SlideColumns columns{gap, normal, rel_v, reduced_mass, compliance, ti, tj, fn_contact, ft, mobilisation};
         simd::for_shares(simd::level(), first, last, 4096, shares, [=](std::size_t b, std::size_t e) {
@@ -282,7 +298,8 @@ class ViscousCoulomb final : public Interaction {
           double in_contact[B];  // 1 or 0: a double select vectorises with the doubles
           // Consecutive rows at AVX-512: whole groups of eight in registers; the rest below.
           if (wide && !list) {
-            const std::size_t done = slide_rows_avx512<Limited, Fused>(columns, b, e - b, mu, gamma_t, rate_limit, dt, kn, dashpot);
+            const std::size_t done =
+                slide_rows_avx512<Limited, Fused>(columns, b, e - b, mu, gamma_t, rate_limit, dt, kn, dashpot, set_ft);
             b += done;
             if (b == e) return;
           }
@@ -329,13 +346,20 @@ class ViscousCoulomb final : public Interaction {
           for (std::size_t k = 0; k < m; ++k) {
             const std::size_t c = list ? list[b + k] : b + k;
             mobilisation[c] = mob[k];
-            for (int a = 0; a < 3; ++a) ft[3 * c + a] += f[a][k];
+            if (set_ft)
+              for (int a = 0; a < 3; ++a) ft[3 * c + a] = 0.0 + f[a][k];
+            else
+              for (int a = 0; a < 3; ++a) ft[3 * c + a] += f[a][k];
             if constexpr (Fused) fn_contact[c] = fn[k];
           }
         });
       };
       const bool whole = listed && b.begin == 0 && b.end == t.size();
       const std::uint32_t* list = whole ? listed_.data() : nullptr;
+      // Columns taken from the kernel (take_force_columns) are set on every row, or, when the
+      // pass runs over the list after all, cleared here first as the kernel would have.
+      if (list && (taken & fn_contact_column)) std::fill(t.fn_contact.begin(), t.fn_contact.end(), 0.0);
+      if (list && (taken & ft_column)) std::fill(t.ft.begin(), t.ft.end(), Vec3::Zero());
       const std::size_t first = whole ? 0 : b.begin, last = whole ? listed_.size() : b.end;
       const bool fused = fused_ && !walls;
       if (limited && fused) slide_rows.template operator()<true, true>(first, last, list);
@@ -630,6 +654,7 @@ class ViscousCoulomb final : public Interaction {
   double gamma_t_ = 0, mu_ = 0;
   bool limited_ = true;
   bool absorb_ = true, fused_ = false;                     // absorb: this step's decision
+  unsigned taken_ = 0;  // this step's force columns taken from the kernel (take_force_columns)
   double spring_kn_ = 0, dashpot_coefficient_ = 0;        // the absorbed laws' normal_form()
   int pair_slot_ = -1, wall_slot_ = -1;
   std::int64_t counted_step_ = -1;

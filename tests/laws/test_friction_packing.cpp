@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <tuple>
 
@@ -298,4 +299,151 @@ TEST_CASE("friction/viscous_coulomb absorbs only the laws whose pair-table work 
   CHECK(absorbed({"interactions.1.clip=true"}) == std::pair{false, false});     // a clipped dashpot
   CHECK(absorbed({"interactions.0.between=[glass, glass]"}) == std::pair{false, false});  // a material filter
   CHECK(absorbed({"interactions.2.absorb=false"}) == std::pair{false, false});
+}
+
+namespace {
+// A law that does nothing but claims every force column (the default force_columns()), and says
+// it leaves fn_contact alone so that the friction law still absorbs the spring and the dashpot:
+// first in the stack, it keeps the kernel from offering any column to a later law, so the
+// kernel clears them all as before the laws could take them.
+class ClaimsEveryColumn final : public Interaction {
+ public:
+  static void declare(Declaration& d) { d.summary("test: claims every force column, writes none"); }
+  NormalForm normal_form() const override { return {NormalForm::none, 0.0}; }
+  void compute(Context&, ContactBatch&) override {}
+};
+
+std::unique_ptr<testing::TestSim> make_sim_with_claim(const std::string& yaml, std::vector<std::string> overrides,
+                                                      RunOptions options, bool claim) {
+  auto t = std::make_unique<testing::TestSim>();
+  register_builtin_components(t->registry);
+  t->registry.add<ClaimsEveryColumn>("test/claims_every_column", Kind::interaction);
+  options.progress = false;
+  options.write_output = false;
+  std::string text = yaml;
+  if (claim) {
+    const std::string key = "interactions:\n";
+    text.insert(text.find(key) + key.size(), "  - {type: test/claims_every_column}\n");
+  }
+  Scene scene = testing::load_test_scene(*t, text, overrides);
+  t->sim = std::make_unique<Simulation>(std::move(scene), t->registry, options, testing::quiet_logger());
+  t->sim->build();
+  return t;
+}
+
+std::string without_dashpot(std::string yaml) {
+  const std::string line = "  - {type: damping/normal_viscous, alpha_n: 0.8}\n";
+  return yaml.erase(yaml.find(line), line.size());
+}
+
+// The pair rows' three force columns of two runs, bit for bit (signed zeros included).
+std::size_t count_force_bit_differences(Simulation& a, Simulation& b) {
+  const ContactTable &ta = a.pairs(), &tb = b.pairs();
+  if (ta.size() != tb.size()) return ~std::size_t{0};
+  std::size_t differ = 0;
+  for (std::size_t c = 0; c < ta.size(); ++c)
+    differ += std::memcmp(&ta.fn_contact[c], &tb.fn_contact[c], sizeof(double)) != 0 ||
+              std::memcmp(&ta.fn_cohesion[c], &tb.fn_cohesion[c], sizeof(double)) != 0 ||
+              std::memcmp(ta.ft[c].data(), tb.ft[c].data(), 3 * sizeof(double)) != 0;
+  return differ;
+}
+}  // namespace
+
+TEST_CASE("force columns that a law sets whole, or that no law writes, hold the bits of the kernel's clearing",
+          "[laws][friction][absorb][force_columns]") {
+  using C = Interaction::ForceColumn;
+  struct Case {
+    std::string label, yaml;
+    int threads;
+    std::vector<std::string> overrides;
+    unsigned cleared;  // what the kernel still clears after the first steps
+  };
+  const std::vector<Case> cases = {
+      // the friction law over every row sets ft and fn_contact; nothing writes fn_cohesion
+      {"squeezed gas, every row", squeezed_gas(500, 0.016), 1, {"interactions.2.loop=every_row"}, 0u},
+      // over its list of rows in overlap it takes nothing once it knows it will list (after the
+      // first recount, where it cleared what it had taken itself)
+      {"squeezed gas, the list of rows in overlap", squeezed_gas(500, 0.016), 1, {"interactions.2.loop=overlapping"},
+       C::fn_contact_column | C::ft_column},
+      {"squeezed gas, 2400 spheres, 2 threads", squeezed_gas(2400, 0.025), 2, {}, 0u},
+      {"squeezed gas, explicit viscous update", squeezed_gas(500, 0.016), 1,
+       {"interactions.2.viscous_update=explicit", "interactions.2.loop=every_row"}, 0u},
+      // three passes: the spring sets fn_contact, the friction ft
+      {"squeezed gas, nothing absorbed", squeezed_gas(500, 0.016), 1,
+       {"interactions.2.absorb=false", "interactions.2.loop=every_row"}, 0u},
+      // the spring alone sets fn_contact: no dashpot adding 0.0 after it (which would turn a
+      // -0.0 into 0.0 and hide a sign slip)
+      {"squeezed gas, no dashpot", without_dashpot(squeezed_gas(500, 0.016)), 1, {"interactions.1.loop=every_row"}, 0u},
+      // the capillary law adds to fn_cohesion, which the kernel clears
+      {"bridged cluster", lattice_scene("limited", "half_step"), 1, {"interactions.3.loop=every_row"},
+       C::fn_cohesion_column},
+  };
+  for (const auto& k : cases) {
+    INFO(k.label);
+    RunOptions options;
+    options.threads = k.threads;
+    auto taken = make_sim_with_claim(k.yaml, k.overrides, options, false);
+    // The claiming law shifts the stack by one: its overrides' indices too.
+    std::vector<std::string> shifted;
+    for (const auto& o : k.overrides) {
+      const std::size_t dot = o.find('.') + 1, next = o.find('.', dot);
+      shifted.push_back(o.substr(0, dot) + std::to_string(std::stoi(o.substr(dot, next - dot)) + 1) + o.substr(next));
+    }
+    auto cleared = make_sim_with_claim(k.yaml, shifted, options, true);
+    std::size_t differ = 0, steps_compared = 0, steps_cleared_as_expected = 0, cohesion_nonzero = 0;
+    for (int s = 0; s < 1500; ++s) {
+      (*taken)->step();
+      (*cleared)->step();
+      CHECK((*cleared)->cleared_force_columns() == C::all_force_columns);
+      if (s % 100 == 99) {
+        differ += count_force_bit_differences(**taken, **cleared) + count_differences(**taken, **cleared);
+        for (double f : (*taken)->pairs().fn_cohesion) cohesion_nonzero += f != 0.0;
+      }
+      // Two threads on up to 4096 rows: the friction lists its rows in overlap, as one thread does.
+      if (k.threads > 1 && (*taken)->pairs().size() <= 4096) continue;
+      ++steps_compared;
+      steps_cleared_as_expected += (*taken)->cleared_force_columns() == k.cleared;
+    }
+    CHECK(differ == 0);
+    // Cleared as expected at most steps: all columns once after each rebuild where nothing
+    // writes fn_cohesion, the taken ones at the friction's recount that turns to its list.
+    CHECK(steps_compared > 600);
+    CHECK(steps_cleared_as_expected > 0.95 * steps_compared);
+    if (k.cleared & C::fn_cohesion_column) CHECK(cohesion_nonzero > 300);
+    else CHECK(cohesion_nonzero == 0);
+  }
+}
+
+TEST_CASE("the made and broken contacts found as the forces are assembled are the step's changes of the flags",
+          "[events]") {
+  for (const int threads : {1, 2}) {
+    INFO(threads << " threads");
+    RunOptions options;
+    options.threads = threads;
+    auto t = testing::make_sim(squeezed_gas(2400, 0.025), {}, options);
+    Simulation& sim = **t;
+    std::vector<std::uint8_t> before(sim.pairs().active.begin(), sim.pairs().active.end());
+    std::uint64_t generation = sim.pairs().generation();
+    std::size_t steps_compared = 0, events = 0, wrong = 0;
+    for (int s = 0; s < 1500; ++s) {
+      sim.step();
+      const ContactTable& pairs = sim.pairs();
+      CHECK(pairs.was_active == pairs.active);  // brought up to date by the end of the step
+      if (pairs.generation() == generation) {  // the same rows: the events are the flags' changes
+        ++steps_compared;
+        std::vector<std::size_t> made, broken;
+        for (std::size_t c = 0; c < pairs.size(); ++c) {
+          if (pairs.active[c] && !before[c]) made.push_back(c);
+          if (!pairs.active[c] && before[c]) broken.push_back(c);
+        }
+        wrong += made != pairs.made || broken != pairs.broken;
+        events += made.size() + broken.size();
+      }
+      before.assign(pairs.active.begin(), pairs.active.end());
+      generation = pairs.generation();
+    }
+    CHECK(wrong == 0);
+    CHECK(steps_compared > 1000);
+    CHECK(events > 1000);  // contacts came and went
+  }
 }

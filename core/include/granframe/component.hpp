@@ -210,6 +210,22 @@ class Interaction : public Component {
   // contact columns (docs/performance.md, eighth round). Default: none.
   virtual std::uint64_t absorb(const Context& ctx, std::span<Interaction* const> earlier) { return 0; }
 
+  // The pair table's force columns, as bits of a mask.
+  enum ForceColumn : unsigned { fn_contact_column = 1, fn_cohesion_column = 2, ft_column = 4, all_force_columns = 7 };
+  // Which force columns this law's compute() may write on the pair table (asked before every
+  // interaction phase, after absorb, so it may depend on what the law absorbed). The kernel
+  // clears a column before the laws only if some law writes it: a column that no law writes is
+  // cleared once after each rebuild and then left at 0 (the dry stack's fn_cohesion). Default:
+  // all of them, always safe.
+  virtual unsigned force_columns() const { return all_force_columns; }
+  // The kernel's offer, asked right after force_columns(): `may` holds the columns of
+  // force_columns() that no law before this one (not absorbed) writes. A law returns those of
+  // them that its compute() on the pair table will set this step on every row as
+  // 0.0 + its value, without reading them (the bits of adding to a cleared column); the kernel
+  // then does not clear them first, which saves one pass of stores over each of them. What a law
+  // returns it must honour in that step; 0 (the default) declines, always safe.
+  virtual unsigned take_force_columns(const Context& ctx, unsigned may) { return 0; }
+
   // Set by the kernel from the common keys `between:` and `walls:`.
   bool acts_on_walls = true;
   // material_filter[mi * n_materials + mj] != 0 when the law applies to that pair; empty = all.

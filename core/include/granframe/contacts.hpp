@@ -54,6 +54,8 @@ class ContactTable {
   std::vector<Vec3> normal, relative_velocity;
 
   // --- forces, zeroed by the kernel, added to by laws ----------------------------------
+  // On the pair table a law may instead take a column from the kernel and set it whole
+  // (Interaction::take_force_columns); a column that no law writes stays 0 between rebuilds.
   // Scalars along the normal, positive = repulsive (pushes i away from j).
   // fn_contact: the parts that act only in contact (elastic, damping): the friction
   // threshold reads it. fn_cohesion: attractive parts (capillary), usually negative.
@@ -62,7 +64,10 @@ class ContactTable {
 
   // active: the pair interacts this step (overlapping, or held by a law beyond contact).
   // The kernel sets active = (gap < 0) before the laws run; a law acting across a gap sets it.
-  // Only active contacts' forces reach the particles.
+  // Only active contacts' forces reach the particles. On the pair table the kernel finds the
+  // step's made and broken contacts as it assembles the forces, at the end of the interaction
+  // phase: a component that changes `active` later in the step (the liquid in contact_events)
+  // sets `was_active` alike, as a contact that neither began nor ended this step.
   std::vector<std::uint8_t> active, was_active;
 
   double normal_force(std::size_t c) const { return fn_contact[c] + fn_cohesion[c]; }
