@@ -270,11 +270,11 @@ def main():
             # On each core, the faster kept: one run per N is exposed to a slow spell of the core.
             # LAMMPS the same way, on the same tiling: how both codes' costs grow with N.
             runs = [run_granframe(exe, sc, 1, work, c) for c in cores]
-            t, r, nb, _ = min(runs, key=lambda x: x[0])
+            t, r, nb, table = min(runs, key=lambda x: x[0])
             data = os.path.join(work, f"packing_{k}.data")
             sh(f"sh txt2data.sh {pk} > {data}", cwd=work)
             tl = min(run_lammps(work, 1, steps, n, c, data)[0] for c in cores)
-            scaling.append((n, steps, t, r, nb, tl))
+            scaling.append((n, steps, t, r, nb, tl, table))
             os.remove(pk)
             os.remove(data)
             print(f"bench: N = {n}: {t:.3g} s per particle-step (LAMMPS {tl:.3g}), peak RSS {r} kB "
@@ -350,9 +350,10 @@ def main():
     # What limits a target that is not met (the analysis behind it: docs/performance.md).
     limits = []
     if r_l1[0] > 0.5:
-        limits.append("- **granframe vs LAMMPS, 1 thread**: granframe makes four passes per step over the contact table "
-                      "(geometry with the force reset; the friction law, which computes the elastic and damping laws "
-                      "before it in the same pass (`absorb`, eighth round); the force scatter; events), where LAMMPS's "
+        limits.append("- **granframe vs LAMMPS, 1 thread**: granframe makes three passes per step over the contact table "
+                      "(geometry; the friction law, which computes the elastic and damping laws before it in the same "
+                      "pass (`absorb`, eighth round) and sets the force columns the geometry used to clear (eleventh "
+                      "round); the force scatter, which also lists the contact events), where LAMMPS's "
                       "`pair granular` makes one fused pass over its neighbour list. At AVX-512 the geometry and the "
                       "scatter take eight rows at a time in registers (ninth round), the square roots and divisions run "
                       "vectorised at every level (simd.hpp: the same bits at every level), the friction's contact counts "
@@ -407,7 +408,7 @@ def main():
                       "against 1).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         tls = [s[5] for s in scaling]
-        n_big, _, t_big, _, nb_big, tl_big = scaling[-1]
+        n_big, _, t_big, _, nb_big, tl_big, _ = scaling[-1]
         s8 = next(s for s in scaling if s[0] == 8000)
         rows_big = float(nb_big[2]) / 2 * n_big if nb_big else 3.77 * n_big
         # Bytes a step moves, counted from the arrays each pass touches (docs/performance.md,
@@ -459,7 +460,7 @@ def main():
                   "| peak RSS (kB) | RSS per particle (B) | candidate pairs per particle |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
         t0, tl0 = next((s[2], s[5]) for s in scaling if s[0] == 8000)
-        for n, steps, t, r, nb, tl in scaling:
+        for n, steps, t, r, nb, tl, _ in scaling:
             lines.append(f"| {n} | {steps} | {t:.3g} | {t / t0:.2f} | {tl:.3g} | {tl / tl0:.2f} | {t / tl:.2f} | {r} | "
                          f"{1024 * r / n:.0f} | {nb[2] if nb else '?'} |")
         ts = [s[2] for s in scaling]
@@ -467,9 +468,32 @@ def main():
         lines += ["", f"Spread of the time per particle-step over N: max/min = {max(ts) / min(ts):.2f} (target: flat within 30 %, "
                   f"i.e. <= 1.3: {ok(max(ts) / min(ts), 1.3)}); LAMMPS on the same tilings and cores: {max(tls) / min(tls):.2f}."]
         if len(scaling) >= 2:
-            (n1, _, _, r1, _, _), (n2, _, _, r2, _, _) = scaling[-2], scaling[-1]
+            (n1, _, _, r1, _, _, _), (n2, _, _, r2, _, _, _) = scaling[-2], scaling[-1]
             lines += [f"Memory per particle, from the growth of the peak RSS between the two largest N (fixed costs cancel): "
                       f"{1024 * (r2 - r1) / (n2 - n1):.0f} B per particle, contacts included (aim: <= 1 kB)."]
+        # Where the growth is: each part's time per particle-step at each N (the kept run's
+        # timer table), and the largest N's whole table.
+        parts = [("geometry", "(kernel) contact geometry"), ("assembly", "(kernel) force assembly"),
+                 ("friction", "friction/viscous_coulomb"), ("integrator", "velocity_verlet")]
+        def part_ns(table, n):
+            got, total = {}, 0.0
+            for l in table.splitlines():
+                mm = re.match(r"\s*[0-9.]+ %\s+[0-9.e+-]+ s\s+([0-9.e+-]+) us/step\s+(.*)$", l)
+                if mm:
+                    got[mm.group(2).strip()] = float(mm.group(1)) * 1e3 / n
+                    total += float(mm.group(1)) * 1e3 / n
+            named = [got.get(name, 0.0) for _, name in parts]
+            return named + [total - sum(named)]
+        per = {sc[0]: part_ns(sc[6], sc[0]) for sc in scaling if sc[6]}
+        if 8000 in per and len(per) >= 2:
+            lines += ["", "Each part's time per particle-step (ns; the kept run's timer table) and its growth against N = 8000:", "",
+                      "| N | " + " | ".join(label for label, _ in parts) + " | the rest |",
+                      "|---|" + "---|" * (len(parts) + 1)]
+            for n, v in per.items():
+                lines.append(f"| {n} | " + " | ".join(f"{x:.1f} ({x / b:.2f} x)" if b > 0 else f"{x:.1f}"
+                                                      for x, b in zip(v, per[8000])) + " |")
+            n_big, table_big = scaling[-1][0], scaling[-1][6]
+            lines += ["", f"Profile at N = {n_big} (the kept run's timer table):", "", "```", table_big, "```"]
         try:
             import matplotlib
             matplotlib.use("Agg")

@@ -2,7 +2,10 @@
 #include <algorithm>
 #include <cmath>
 #include <granframe/neighbour.hpp>
+#include <granframe/simd.hpp>
+#include <granframe/simd_rows.hpp>
 #include <limits>
+#include <omp.h>
 #include <sstream>
 
 namespace granframe {
@@ -236,6 +239,46 @@ void NeighbourSearch::build(const ParticleStore& particles, const Domain& domain
   stats_.cells = n > 0 ? std::array<int, 3>{nx, ny, nz} : std::array<int, 3>{0, 0, 0};
 }
 
+namespace {
+// Whether sphere i moved past the limit since the build: its plain displacement, and only if
+// that is long (rare: a sphere wrapped since the build) its nearest image, never longer.
+inline bool moved_past(const Vec3& x, const Vec3& x0, double limit_sq, const Domain& domain, bool periodic) {
+  const Vec3 d = x - x0;
+  return d.squaredNorm() > limit_sq && (!periodic || domain.minimum_image(d).squaredNorm() > limit_sq);
+}
+
+#if GRANFRAME_SIMD_ROWS
+// Spheres [b, e) eight at a time in registers: the plain displacements' squared norms, in the
+// order of Vec3::squaredNorm ((dx dx + dy dy) + dz dz: the same bits), and the few past the
+// limit tested one by one as above. The scalar loop took 11 us a step for 8000 spheres (3 % of
+// the dry one-thread step): its three components a sphere did not vectorise.
+__attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t count_moved_avx512(
+    const double* x, const double* x0, std::size_t b, std::size_t e, double limit_sq, const Domain& domain,
+    bool periodic) {
+  using simd::avx512::deinterleave;
+  using simd::avx512::Lanes;
+  const __m512d limit = _mm512_set1_pd(limit_sq);
+  std::size_t moved = 0, i = b;
+  for (; i + 8 <= e; i += 8) {
+    const double* p = x + 3 * i;
+    const double* q = x0 + 3 * i;
+    const Lanes d = deinterleave(_mm512_sub_pd(_mm512_loadu_pd(p), _mm512_loadu_pd(q)),
+                                 _mm512_sub_pd(_mm512_loadu_pd(p + 8), _mm512_loadu_pd(q + 8)),
+                                 _mm512_sub_pd(_mm512_loadu_pd(p + 16), _mm512_loadu_pd(q + 16)));
+    const __m512d sq = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d.x, d.x), _mm512_mul_pd(d.y, d.y)), _mm512_mul_pd(d.z, d.z));
+    unsigned long long far = _mm512_cmp_pd_mask(sq, limit, _CMP_GT_OQ);
+    if (!far) continue;
+    for (; far; far &= far - 1) {
+      const std::size_t k = i + static_cast<std::size_t>(__builtin_ctzll(far));
+      moved += moved_past(Vec3::Map(x + 3 * k), Vec3::Map(x0 + 3 * k), limit_sq, domain, periodic);
+    }
+  }
+  for (; i < e; ++i) moved += moved_past(Vec3::Map(x + 3 * i), Vec3::Map(x0 + 3 * i), limit_sq, domain, periodic);
+  return moved;
+}
+#endif
+}  // namespace
+
 bool NeighbourSearch::needs_rebuild(const ParticleStore& particles, const Domain& domain,
                                     double range) const {
   if (stats_.builds == 0 || skin_ <= 0.0) return true;
@@ -264,16 +307,22 @@ bool NeighbourSearch::needs_rebuild(const ParticleStore& particles, const Domain
   // Every step, so in parallel (a count of the particles past the limit: the answer does not
   // depend on the thread count).
   std::size_t moved_too_far = 0;
+#if GRANFRAME_SIMD_ROWS
+  if (simd::level() == simd::Level::avx512) {
+    const double* xs = reinterpret_cast<const double*>(x.data());
+    const double* x0 = reinterpret_cast<const double*>(position_at_build_.data());
+    // Each thread a contiguous share, as the static schedule below splits the spheres.
+#pragma omp parallel reduction(+ : moved_too_far) if (n > 4096)
+    {
+      const std::size_t t = static_cast<std::size_t>(omp_get_thread_num()), nt = static_cast<std::size_t>(omp_get_num_threads());
+      moved_too_far += count_moved_avx512(xs, x0, n * t / nt, n * (t + 1) / nt, limit_sq, domain, periodic);
+    }
+    return moved_too_far > 0;
+  }
+#endif
   const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
 #pragma omp parallel for schedule(static) reduction(+ : moved_too_far) if (n > 4096)
-  for (std::ptrdiff_t i = 0; i < count; ++i) {
-    const Vec3 d = x[i] - position_at_build_[i];
-    // The nearest image is never longer than the plain difference, so only a long plain
-    // difference (rare: a particle wrapped since the build) pays for the rounding.
-    if (d.squaredNorm() > limit_sq &&
-        (!periodic || domain.minimum_image(d).squaredNorm() > limit_sq))
-      ++moved_too_far;
-  }
+  for (std::ptrdiff_t i = 0; i < count; ++i) moved_too_far += moved_past(x[i], position_at_build_[i], limit_sq, domain, periodic);
   return moved_too_far > 0;
 }
 

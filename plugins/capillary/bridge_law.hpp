@@ -102,6 +102,12 @@ class BridgeLaw : public Interaction {
   // damping laws before it in its own pass.
   NormalForm normal_form() const override { return {NormalForm::none, 0.0}; }
   unsigned force_columns() const override { return fn_cohesion_column; }
+  // Its block loop (no material filter, shapes cached) subtracts a part from every row, 0.0 where
+  // no bridge pulls: it sets fn_cohesion as 0.0 - part instead when it is the column's first writer.
+  unsigned take_force_columns(const Context&, unsigned may) override {
+    sets_cohesion_ = (may & fn_cohesion_column) && material_filter.empty() && cache_ && cached_volume_slot_ >= 0;
+    return sets_cohesion_ ? fn_cohesion_column : 0u;
+  }
 
  protected:
   // Cold paths only (distribution, advice); the contact loop calls the final class directly.
@@ -120,6 +126,7 @@ class BridgeLaw : public Interaction {
   double contact_angle_ = 0;  // rad
   bool cache_ = true;
   bool cache_stale_ = false;  // set by configure(): kappa or the angle may have changed
+  bool sets_cohesion_ = false;  // this step: fn_cohesion taken from the kernel (take_force_columns)
   double smallest_radius_ = 0;  // m: bounds radius-dependent rupture gaps from above
 
  private:
@@ -177,6 +184,7 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       // bonded bridge (which changes no bit), so the numbers are those of a plain loop.
       const simd::Level level = simd::level();
       const bool wide = level == simd::Level::avx512;
+      const bool set = sets_cohesion_;
       simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=, &law](std::size_t first, std::size_t last) {
         const double* __restrict vol = volumes;
         const double* __restrict gap = gaps;
@@ -221,7 +229,10 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
             const std::size_t k = open[q], c = block + k;
             take[k] = law.attraction(BridgeShape{f0[c], dk[c], rupt[c]}, gap[c]);
           }
-          for (std::size_t k = 0; k < m; ++k) fc[block + k] -= take[k];
+          if (set)
+            for (std::size_t k = 0; k < m; ++k) fc[block + k] = 0.0 - take[k];
+          else
+            for (std::size_t k = 0; k < m; ++k) fc[block + k] -= take[k];
         }
       });
       return;

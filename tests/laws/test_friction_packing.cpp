@@ -331,6 +331,13 @@ std::unique_ptr<testing::TestSim> make_sim_with_claim(const std::string& yaml, s
   return t;
 }
 
+// A capillary law before the friction, and liquid that bridges every contact made.
+std::string with_bridges(std::string yaml) {
+  const std::string friction = "  - {type: friction/viscous_coulomb";
+  yaml.insert(yaml.find(friction), "  - {type: capillary/richefeu, kappa: 0.4}\n");
+  return yaml + "liquid: {type: liquid/homogeneous, bridge_volume: 1.0e-12}\n";
+}
+
 std::string without_dashpot(std::string yaml) {
   const std::string line = "  - {type: damping/normal_viscous, alpha_n: 0.8}\n";
   return yaml.erase(yaml.find(line), line.size());
@@ -374,9 +381,13 @@ TEST_CASE("force columns that a law sets whole, or that no law writes, hold the 
       // the spring alone sets fn_contact: no dashpot adding 0.0 after it (which would turn a
       // -0.0 into 0.0 and hide a sign slip)
       {"squeezed gas, no dashpot", without_dashpot(squeezed_gas(500, 0.016)), 1, {"interactions.1.loop=every_row"}, 0u},
-      // the capillary law adds to fn_cohesion, which the kernel clears
-      {"bridged cluster", lattice_scene("limited", "half_step"), 1, {"interactions.3.loop=every_row"},
-       C::fn_cohesion_column},
+      // the capillary law sets fn_cohesion on every row in its block loop
+      {"bridged cluster", lattice_scene("limited", "half_step"), 1, {"interactions.3.loop=every_row"}, 0u},
+      // bridges made at contact in a gas: most rows hold none (the capillary law sets their +0.0)
+      {"bridged squeezed gas", with_bridges(squeezed_gas(500, 0.016)), 1, {"interactions.3.loop=every_row"}, 0u},
+      // without its cached shapes it adds to the bridged rows only: the kernel clears fn_cohesion
+      {"bridged cluster, shapes not cached", lattice_scene("limited", "half_step"), 1,
+       {"interactions.3.loop=every_row", "interactions.2.cache_shape=false"}, C::fn_cohesion_column},
   };
   for (const auto& k : cases) {
     INFO(k.label);
@@ -409,7 +420,7 @@ TEST_CASE("force columns that a law sets whole, or that no law writes, hold the 
     // writes fn_cohesion, the taken ones at the friction's recount that turns to its list.
     CHECK(steps_compared > 600);
     CHECK(steps_cleared_as_expected > 0.95 * steps_compared);
-    if (k.cleared & C::fn_cohesion_column) CHECK(cohesion_nonzero > 300);
+    if (k.label.find("bridged") != std::string::npos) CHECK(cohesion_nonzero > 300);  // the bridges pull
     else CHECK(cohesion_nonzero == 0);
   }
 }

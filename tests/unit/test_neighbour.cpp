@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <granframe/neighbour.hpp>
+#include <granframe/simd.hpp>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -375,4 +376,38 @@ TEST_CASE("a periodic box shorter than two cut-offs is refused", "[neighbour]") 
     hi[axis] = 2.0 * cutoff * (1.0 + 1e-12);
     CHECK_NOTHROW(search.build(particles, make_domain(lo, hi, periodic), range, pairs, wall_pairs));
   }
+}
+
+TEST_CASE("needs_rebuild finds any one sphere past half the skin, at every vector level", "[neighbour][simd]") {
+  const double skin = 0.2e-3;
+  const Vec3 lo = Vec3::Zero(), hi(0.01, 0.01, 0.01);
+  // 203 spheres: 25 groups of eight and three after them (the AVX-512 form's tail).
+  ParticleStore particles = random_particles(5, 203, lo, hi);
+  Domain domain = make_domain(lo, hi, {true, true, false});
+  NeighbourSearch search;
+  search.set_skin(skin);
+  std::vector<PairCandidate> pairs, wall_pairs;
+  search.build(particles, domain, 0.0, pairs, wall_pairs);
+  using granframe::simd::Level;
+  namespace simd = granframe::simd;
+  const Level cpu = simd::level();
+  for (const Level level : {Level::baseline, Level::avx2, Level::avx512}) {
+    simd::set_level(level);
+    INFO("level " << static_cast<int>(simd::level()));
+    std::size_t missed = 0, false_alarms = 0;
+    for (std::size_t k = 0; k < particles.size(); ++k) {
+      const Vec3 start = particles.position[k];
+      particles.position[k] = start + Vec3(0.0, 0.0, 0.55 * skin);
+      missed += !search.needs_rebuild(particles, domain, 0.0);
+      particles.position[k] = start + Vec3(0.0, 0.0, 0.45 * skin);
+      false_alarms += search.needs_rebuild(particles, domain, 0.0);
+      // Wrapped across a periodic face: a tiny motion, not a box length.
+      particles.position[k] = start + Vec3(0.01, 0.0, 0.0);
+      false_alarms += search.needs_rebuild(particles, domain, 0.0);
+      particles.position[k] = start;
+    }
+    CHECK(missed == 0);
+    CHECK(false_alarms == 0);
+  }
+  simd::set_level(cpu);
 }
