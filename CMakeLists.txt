@@ -48,6 +48,31 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# The OpenMP runtime every target links (one per process): with GCC, LLVM's libomp where it is
+# installed (Debian's libomp-dev, which tools/setup.sh installs), else GCC's libgomp. GCC's code
+# calls the GOMP_ entry points, which libomp provides under the same symbol versions; its
+# parallel regions and barriers cost half of libgomp's on the 2-core VM, whose barrier makes a
+# futex call at every region (bench/omp_loop.cpp; docs/performance.md, eleventh round: the
+# 2-thread step -5 %). `-DGRANFRAME_OPENMP_RUNTIME=gnu` keeps libgomp.
+set(GRANFRAME_OPENMP_RUNTIME "auto" CACHE STRING "OpenMP runtime with GCC: auto (llvm if found), llvm or gnu")
+set_property(CACHE GRANFRAME_OPENMP_RUNTIME PROPERTY STRINGS auto llvm gnu)
+add_library(granframe_openmp INTERFACE)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT GRANFRAME_OPENMP_RUNTIME STREQUAL "gnu")
+  find_package(Threads REQUIRED)
+  find_library(GRANFRAME_LIBOMP NAMES omp5 omp)
+  if(NOT GRANFRAME_LIBOMP AND GRANFRAME_OPENMP_RUNTIME STREQUAL "llvm")
+    message(FATAL_ERROR "GRANFRAME_OPENMP_RUNTIME=llvm: no libomp found (Debian: apt-get install libomp-dev)")
+  endif()
+endif()
+if(GRANFRAME_LIBOMP AND NOT GRANFRAME_OPENMP_RUNTIME STREQUAL "gnu" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # -fopenmp to compile the pragmas; at the link, libomp instead of -fopenmp's -lgomp.
+  target_compile_options(granframe_openmp INTERFACE $<$<COMPILE_LANGUAGE:CXX>:${OpenMP_CXX_FLAGS}>)
+  target_link_libraries(granframe_openmp INTERFACE ${GRANFRAME_LIBOMP} Threads::Threads)
+  message(STATUS "granframe: OpenMP runtime ${GRANFRAME_LIBOMP}")
+else()
+  target_link_libraries(granframe_openmp INTERFACE OpenMP::OpenMP_CXX)
+  message(STATUS "granframe: OpenMP runtime of the compiler (${OpenMP_CXX_LIB_NAMES})")
+endif()
 
 # Every granframe artefact lands in one tree so the executable finds the plugins beside it.
 set(GRANFRAME_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)

@@ -279,6 +279,20 @@ def main():
             os.remove(data)
             print(f"bench: N = {n}: {t:.3g} s per particle-step (LAMMPS {tl:.3g}), peak RSS {r} kB "
                   f"({time.time() - t_start:.0f} s)", flush=True)
+    # Where the growth is: each part's time per particle-step at each N (the kept run's
+    # timer table), and the largest N's whole table.
+    parts = [("geometry", "(kernel) contact geometry"), ("assembly", "(kernel) force assembly"),
+             ("friction", "friction/viscous_coulomb"), ("integrator", "velocity_verlet")]
+    def part_ns(table, n):
+        got, total = {}, 0.0
+        for l in table.splitlines():
+            mm = re.match(r"\s*[0-9.]+ %\s+[0-9.e+-]+ s\s+([0-9.e+-]+) us/step\s+(.*)$", l)
+            if mm:
+                got[mm.group(2).strip()] = float(mm.group(1)) * 1e3 / n
+                total += float(mm.group(1)) * 1e3 / n
+        named = [got.get(name, 0.0) for _, name in parts]
+        return named + [total - sum(named)]
+    per = {sc[0]: part_ns(sc[6], sc[0]) for sc in scaling if sc[6]}
     lines_after = line_cost()
     load = os.getloadavg()
     cpu = platform.processor() or platform.machine()
@@ -417,11 +431,18 @@ def main():
         probe_text = (f"bench/memory_probe.cpp on the first core: {probe[0]:.0f} GB/s streaming reads, {probe[1]:.0f} GB/s "
                       f"read-modify-write; a read at random {probe[2]:.0f} ns over 512 MB, {probe[3]:.0f} ns over 4 MB"
                       if probe else "bench/memory_probe.cpp did not build")
+        growth = ""
+        if 8000 in per and n_big in per:
+            g = [b / a if a > 0 else 0.0 for a, b in zip(per[8000], per[n_big])]
+            growth = (f" Per part (the table below the N-scaling table), from N = 8000 to {n_big}: the geometry "
+                      f"{g[0]:.1f} x, the assembly {g[1]:.1f} x, the friction {g[2]:.1f} x, the integrator {g[3]:.1f} x; the "
+                      "integrator is one streaming pass over the spheres' arrays, so its growth is what leaving the caches "
+                      "costs a pass that reads nothing at random; the pair passes grow more.")
         limits.append("- **N-scaling**: the step is fast while its working set (about 1 kB per sphere) fits the caches: "
-                      f"at N = 8000 granframe takes {s8[2] / s8[5]:.2f} x LAMMPS's time. Beyond, the passes are not bound by "
-                      f"the memory bandwidth: at N = {n_big} a step moves about {rate:.0f} GB/s (counted: ~400 bytes of "
-                      "columns per pair row, ~370 per sphere for the integrator), well below what the core streams ("
-                      f"{probe_text}). What costs is reading sphere j: a one-off run with every row's j replaced by i + 1 "
+                      f"at N = 8000 granframe takes {s8[2] / s8[5]:.2f} x LAMMPS's time. Beyond, every pass streams its "
+                      f"columns from memory: at N = {n_big} a step moves about {rate:.0f} GB/s (counted: ~400 bytes of "
+                      "columns per pair row, ~370 per sphere for the integrator), against what one core streams ("
+                      f"{probe_text}).{growth} What costs the pair passes more is reading sphere j: a one-off run with every row's j replaced by i + 1 "
                       "(physics wrong, timing only) halved the geometry at 216 000 spheres and took 7 % off it at 8000. "
                       "Which level of the caches those reads miss cannot be counted here (the VM exposes no hardware "
                       "counters), and none of the remedies tried moved it (docs/performance.md, tenth round): prefetching "
@@ -471,20 +492,6 @@ def main():
             (n1, _, _, r1, _, _, _), (n2, _, _, r2, _, _, _) = scaling[-2], scaling[-1]
             lines += [f"Memory per particle, from the growth of the peak RSS between the two largest N (fixed costs cancel): "
                       f"{1024 * (r2 - r1) / (n2 - n1):.0f} B per particle, contacts included (aim: <= 1 kB)."]
-        # Where the growth is: each part's time per particle-step at each N (the kept run's
-        # timer table), and the largest N's whole table.
-        parts = [("geometry", "(kernel) contact geometry"), ("assembly", "(kernel) force assembly"),
-                 ("friction", "friction/viscous_coulomb"), ("integrator", "velocity_verlet")]
-        def part_ns(table, n):
-            got, total = {}, 0.0
-            for l in table.splitlines():
-                mm = re.match(r"\s*[0-9.]+ %\s+[0-9.e+-]+ s\s+([0-9.e+-]+) us/step\s+(.*)$", l)
-                if mm:
-                    got[mm.group(2).strip()] = float(mm.group(1)) * 1e3 / n
-                    total += float(mm.group(1)) * 1e3 / n
-            named = [got.get(name, 0.0) for _, name in parts]
-            return named + [total - sum(named)]
-        per = {sc[0]: part_ns(sc[6], sc[0]) for sc in scaling if sc[6]}
         if 8000 in per and len(per) >= 2:
             lines += ["", "Each part's time per particle-step (ns; the kept run's timer table) and its growth against N = 8000:", "",
                       "| N | " + " | ".join(label for label, _ in parts) + " | the rest |",

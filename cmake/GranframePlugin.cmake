@@ -25,7 +25,12 @@ function(granframe_add_plugin)
   set(target granframe_plugin_${P_NAME})
   add_library(${target} MODULE ${P_SOURCES})
   target_link_libraries(${target} PRIVATE granframe::sdk)
-  if(TARGET OpenMP::OpenMP_CXX)
+  # In the granframe tree, the runtime the kernel links (CMakeLists.txt); out of the tree, the
+  # project's own OpenMP if it found one (its GOMP_ calls then bind to the runtime already loaded
+  # with the kernel, LLVM's libomp providing them under libgomp's symbol versions).
+  if(TARGET granframe_openmp)
+    target_link_libraries(${target} PRIVATE granframe_openmp)
+  elseif(TARGET OpenMP::OpenMP_CXX)
     target_link_libraries(${target} PRIVATE OpenMP::OpenMP_CXX)
   endif()
   if(GRANFRAME_WARNINGS)

@@ -14,7 +14,7 @@ target_compile_features(granframe_core PUBLIC cxx_std_20)
 target_compile_options(granframe_core INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-ffp-contract=off>)
 target_link_libraries(granframe_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
-  PRIVATE yaml-cpp ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+  PRIVATE yaml-cpp ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json granframe_openmp ${CMAKE_DL_LIBS})
 target_include_directories(granframe_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(granframe_core PRIVATE ${HDF5_C_DEFINITIONS})
 target_compile_options(granframe_core PRIVATE ${GRANFRAME_WARNINGS})
@@ -30,5 +30,5 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/include/granframe/version.hpp @ONLY)
 
 add_executable(granframe ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
-target_link_libraries(granframe PRIVATE granframe_core CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp OpenMP::OpenMP_CXX)
+target_link_libraries(granframe PRIVATE granframe_core CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp granframe_openmp)
 target_compile_options(granframe PRIVATE ${GRANFRAME_WARNINGS})
