@@ -170,17 +170,30 @@ def main():
     # How dear a cache line moving between the two cores is right now (it changes with where the
     # host runs the VM's cores): bench/omp_loop.cpp's 8000-sphere update, alone and after the other
     # thread read its spheres, and its barrier; measured before and after the runs.
+    # omp_loop runs on granframe's OpenMP runtime (CMakeLists.txt: LLVM's libomp with GCC where
+    # installed): compiled with -fopenmp, linked against the runtime library granframe loads.
+    runtime = None
+    core_lib = os.path.join(args.build, "lib", "libgranframe_core.so")
+    ldd = subprocess.run(["ldd", core_lib], capture_output=True, text=True).stdout if os.path.exists(core_lib) else ""
+    mm = re.search(r"(libomp\S*|libgomp\S*) => (\S+)", ldd)
+    if mm:
+        runtime = mm.group(2)
     def line_cost():
         exe_loop = os.path.join(work, "omp_loop")
         if not os.path.exists(exe_loop):
-            if subprocess.run(["g++", "-O3", "-fopenmp", "-fno-math-errno", "-mavx2", os.path.join(HERE, "omp_loop.cpp"),
-                               "-o", exe_loop], capture_output=True).returncode != 0:
+            obj = exe_loop + ".o"
+            link = [runtime, "-lpthread"] if runtime else ["-fopenmp"]
+            if subprocess.run(["g++", "-O3", "-fopenmp", "-fno-math-errno", "-mavx2", "-c", os.path.join(HERE, "omp_loop.cpp"),
+                               "-o", obj], capture_output=True).returncode != 0 or \
+               subprocess.run(["g++", obj, "-o", exe_loop] + link, capture_output=True).returncode != 0:
                 return None
         out = subprocess.run([exe_loop], capture_output=True, text=True, env=dict(os.environ, OMP_WAIT_POLICY="active")).stdout
         upd = re.search(r"upd-shared threads 2:\s+([\d.]+)", out)
         alone = re.search(r"update\s+threads 2:\s+([\d.]+)", out)
         bar = re.search(r"([\d.]+) us per barrier", out)
-        return (float(alone.group(1)), float(upd.group(1)), float(bar.group(1))) if upd and alone and bar else None
+        region = re.search(r"([\d.]+) us per parallel region", out)
+        return (float(alone.group(1)), float(upd.group(1)), float(bar.group(1)), float(region.group(1))) \
+            if upd and alone and bar and region else None
     lines_before = line_cost()
     # What one core's memory gives (bench/memory_probe.cpp), against which the large-N passes are
     # read: streaming read and read-modify-write bandwidth, latency of a read missing to DRAM and
@@ -323,10 +336,12 @@ def main():
     for k, (md, mn, mx) in m.items():
         lines.append(f"| {k} | {md:.3g} | {mn:.3g} | {mx:.3g} |")
     if lines_before and lines_after:
-        lines += ["", "Cost of sharing between the two cores, before / after the runs (bench/omp_loop.cpp, 2 threads): an "
+        lines += ["", "Cost of sharing between the two cores, before / after the runs (bench/omp_loop.cpp, 2 threads, on "
+                  f"granframe's OpenMP runtime, {os.path.basename(runtime) if runtime else 'the compiler default'}): an "
                   f"8000-sphere integrator update {lines_before[0]:.1f} / {lines_after[0]:.1f} us alone, "
                   f"{lines_before[1]:.1f} / {lines_after[1]:.1f} us after the other thread read its spheres; a barrier "
-                  f"{lines_before[2]:.2f} / {lines_after[2]:.2f} us. On this VM the second figure is about 12 us in some "
+                  f"{lines_before[2]:.2f} / {lines_after[2]:.2f} us, an empty parallel region {lines_before[3]:.2f} / "
+                  f"{lines_after[3]:.2f} us. On this VM the second figure is about 12 us in some "
                   "quarter hours and about 40 us in others (docs/performance.md, fifth round); the 2-thread runs follow it."]
         if all(rep_line_cost):
             lines += ["", f"Per repetition, that figure at its start and the dry 2-thread speed-up against core {fast}'s "
@@ -391,8 +406,9 @@ def main():
                           "shares' spheres reach a thread only as packed ghost copies, and the forces of the rows that "
                           "name them as packed hand-overs, so the results stay bit-identical for any thread count "
                           "(tests/unit/test_thread_determinism.cpp). What is left on this VM: a cache line that moves "
-                          "between the two cores is dear (bench/omp_loop.cpp: a barrier costs about 1.1 us, an empty "
-                          "parallel region 2.2 us), a step has about 12 parallel "
+                          "between the two cores is dear (bench/omp_loop.cpp, above: a barrier and an empty parallel region "
+                          "cost a microsecond or so, about half of what GCC's libgomp, which granframe linked "
+                          "before the eleventh round, takes), a step has about 12 parallel "
                           "regions, and the two cores' cost of shared lines changes from minute to minute (2-thread "
                           "speed-ups of 1.6-1.7 and of 1.1-1.3 for the same binary within the same quarter hour, "
                           "docs/performance.md): the profile below, 2 threads, shows where. MPI ranks (LAMMPS) share no "

@@ -777,7 +777,9 @@ void Simulation::capture_share_events(int share) {
 // The pair table's events of this step: the shares' captures in share order (ascending rows,
 // as ContactTable::detect_events lists them), or the table's own comparison.
 void Simulation::detect_pair_events() {
-  // A component that rebuilt the table after the interaction phase: its rows are compared anew.
+  // A component that rebuilt the table after the interaction phase (none does: the liquid
+  // rebuilds in contact_events, after this): its rows are compared anew, which misses the rows
+  // captured before the rebuild (their was_active is already up to date).
   if (events_captured_ && captured_generation_ != pairs_.generation()) events_captured_ = false;
   if (!events_captured_) {
     pairs_.detect_events();
@@ -923,14 +925,20 @@ void Simulation::step() {
   t0 = Clock::now();
   // With nothing in pre_force, the scatter is the first to write the spheres' forces: it sets
   // them instead of adding to cleared ones (scatter_forces).
+  // Both flags hold for this step's interaction phase only, even if a law throws in it: an
+  // interaction phase outside a step (the set-up's) clears the forces and leaves the events to
+  // the table's own comparison.
+  struct StepFlags {
+    bool &capture, &set;
+    ~StepFlags() { capture = set = false; }
+  } step_flags{capture_events_, scatter_sets_forces_};
   scatter_sets_forces_ = schedule_[static_cast<int>(Phase::pre_force)].empty();
   if (!scatter_sets_forces_) particles_.clear_forces();
   timers_.add(t_reset_, since(t0));
   run_phase(Phase::pre_force);
   capture_events_ = true;
   interaction_phase();
-  capture_events_ = false;
-  scatter_sets_forces_ = false;
+  capture_events_ = scatter_sets_forces_ = false;
   run_phase(Phase::post_force);
   run_phase(Phase::integrate_second);
   t0 = Clock::now();
