@@ -176,22 +176,31 @@ void ContactTable::begin_step() {
 void ContactTable::detect_events() {
   made.clear();
   broken.clear();
-  // Most steps change no contact: one memcmp settles it. Otherwise eight flags are compared
-  // at a time and only the words that differ are looked at (a few contacts change a step).
-  if (active.empty() || std::memcmp(active.data(), was_active.data(), active.size()) == 0) return;
-  const std::size_t n = size(), words = n / 8;
+  changed_rows(0, size(), made, broken, false);
+}
+
+// Most steps change no contact: one memcmp settles it. Otherwise eight flags are compared at a
+// time and only the words that differ are looked at (a few contacts change a step).
+void ContactTable::changed_rows(std::size_t b, std::size_t e, std::vector<std::size_t>& made_rows,
+                                std::vector<std::size_t>& broken_rows, bool update) {
+  std::uint8_t* __restrict now = active.data();
+  std::uint8_t* __restrict was = was_active.data();
+  if (b >= e || std::memcmp(now + b, was + b, e - b) == 0) return;
   auto look = [&](std::size_t k) {
-    if (active[k] && !was_active[k]) made.push_back(k);
-    else if (!active[k] && was_active[k]) broken.push_back(k);
+    const bool is = now[k] != 0;
+    if (is == (was[k] != 0)) return;
+    (is ? made_rows : broken_rows).push_back(k);
+    if (update) was[k] = now[k];
   };
-  for (std::size_t w = 0; w < words; ++w) {
-    std::uint64_t a, b;
-    std::memcpy(&a, active.data() + 8 * w, 8);
-    std::memcpy(&b, was_active.data() + 8 * w, 8);
-    if (a == b) continue;
-    for (std::size_t k = 8 * w; k < 8 * w + 8; ++k) look(k);
+  std::size_t c = b;
+  for (; c + 8 <= e; c += 8) {
+    std::uint64_t x, y;
+    std::memcpy(&x, now + c, 8);
+    std::memcpy(&y, was + c, 8);
+    if (x != y)
+      for (std::size_t k = c; k < c + 8; ++k) look(k);
   }
-  for (std::size_t k = 8 * words; k < n; ++k) look(k);
+  for (; c < e; ++c) look(c);
 }
 
 void ContactTable::end_step() { was_active = active; }

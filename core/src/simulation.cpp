@@ -748,30 +748,12 @@ void Simulation::scatter_forces() {
 // came over from the other core (the events' slot, 3.4 us of a 2-thread step, cost the step
 // about 4 %: docs/performance.md, tenth and eleventh rounds). was_active is brought up to date
 // here, which ContactTable::end_step would do after the contact_events phase: no component
-// between the two changes `active` without `was_active` (ContactTable). Flags eight at a time;
-// only the words that differ are looked at (a few rows change a step).
+// between the two changes `active` without `was_active` (ContactTable).
 void Simulation::capture_share_events(int share) {
   ShareEvents& ev = share_events_[share];
   ev.made.clear();
   ev.broken.clear();
-  const std::size_t b = share_row_[share], e = share_row_[share + 1];
-  std::uint8_t* __restrict active = pairs_.active.data();
-  std::uint8_t* __restrict was = pairs_.was_active.data();
-  if (b == e || std::memcmp(active + b, was + b, e - b) == 0) return;
-  auto look = [&](std::size_t k) {
-    if (active[k] == was[k]) return;
-    (active[k] ? ev.made : ev.broken).push_back(k);
-    was[k] = active[k];
-  };
-  std::size_t c = b;
-  for (; c + 8 <= e; c += 8) {
-    std::uint64_t x, y;
-    std::memcpy(&x, active + c, 8);
-    std::memcpy(&y, was + c, 8);
-    if (x != y)
-      for (std::size_t k = c; k < c + 8; ++k) look(k);
-  }
-  for (; c < e; ++c) look(c);
+  pairs_.changed_rows(share_row_[share], share_row_[share + 1], ev.made, ev.broken, true);
 }
 
 // The pair table's events of this step: the shares' captures in share order (ascending rows,

@@ -112,6 +112,11 @@ class ContactTable {
   void begin_step();
   // Compares active against was_active and fills made/broken (table indices, ascending).
   void detect_events();
+  // The rows of [b, e) whose active flag differs from was_active, appended in ascending order
+  // to made_rows (now active) and broken_rows (no longer); `update`: their was_active takes the
+  // new flag (the kernel's per-share capture while it assembles the forces).
+  void changed_rows(std::size_t b, std::size_t e, std::vector<std::size_t>& made_rows,
+                    std::vector<std::size_t>& broken_rows, bool update);
   // Copies active into was_active; at the end of a step.
   void end_step();
 
