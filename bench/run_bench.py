@@ -431,11 +431,14 @@ def main():
                           "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one, which every pass pays for (geometry, friction, assembly); the capillary law adds about "
-                      "75 us (an exponential per step for each of the ~13 000 bridges across a gap, in a loop of "
-                      "independent calls, and the per-row selects eight rows at a time at AVX-512: ninth round), the "
-                      "neighbour check and its rebuilds about 20 us more than dry (the wet packing closes up: 6 builds "
-                      "against 1).")
+                      "dry one, which every pass pays for (geometry, friction, assembly); the capillary law adds 70-90 us "
+                      "(an exponential per step for each of the ~13 000 bridges across a gap, in a loop of independent "
+                      "calls, and the per-row selects eight rows at a time at AVX-512: ninth round), the neighbour "
+                      "rebuilds about 13 us more than dry (the wet packing closes up: 6 builds against 1, each a 1.6 ms "
+                      "search and a 2.2 ms table merge, one of them 9.6 ms as the table's columns grow: timed one-off, "
+                      "eleventh round). The eleventh round's gains (force columns set instead of cleared, the OpenMP "
+                      "runtime) took more off the dry step than off the wet one: the driver's median of this ratio was "
+                      "1.45 before the round and 1.45-1.55 in its runs (docs/performance.md).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         tls = [s[5] for s in scaling]
         n_big, _, t_big, _, nb_big, tl_big, _ = scaling[-1]
