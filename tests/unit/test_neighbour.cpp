@@ -120,6 +120,14 @@ std::vector<PairKey> check_pairs(const ParticleStore& particles, const Domain& d
   return expected;
 }
 
+// A search with this skin, built once on the particles (no law range).
+NeighbourSearch built_search(const ParticleStore& particles, const Domain& domain, double skin) {
+  NeighbourSearch search;
+  search.set_skin(skin);
+  std::vector<PairCandidate> pairs, wall_pairs;
+  search.build(particles, domain, 0.0, pairs, wall_pairs);
+  return search;
+}
 }  // namespace
 
 TEST_CASE("neighbour pairs match brute force for every periodicity combination", "[neighbour]") {
@@ -328,10 +336,7 @@ TEST_CASE("needs_rebuild measures periodic motion by the nearest image", "[neigh
   const Vec3 lo = Vec3::Zero(), hi(0.01, 0.01, 0.01);
   ParticleStore particles = random_particles(4, 200, lo, hi);
   Domain domain = make_domain(lo, hi, {true, false, false});
-  NeighbourSearch search;
-  search.set_skin(skin);
-  std::vector<PairCandidate> pairs, wall_pairs;
-  search.build(particles, domain, 0.0, pairs, wall_pairs);
+  const NeighbourSearch search = built_search(particles, domain, skin);
   // Crossing the periodic boundary and being wrapped is a tiny motion, not a box length.
   particles.position[5].x() = particles.position[5].x() + 0.01 - 0.01e-3;
   CHECK_FALSE(search.needs_rebuild(particles, domain, 0.0));
@@ -384,10 +389,7 @@ TEST_CASE("needs_rebuild finds any one sphere past half the skin, at every vecto
   // 203 spheres: 25 groups of eight and three after them (the AVX-512 form's tail).
   ParticleStore particles = random_particles(5, 203, lo, hi);
   Domain domain = make_domain(lo, hi, {true, true, false});
-  NeighbourSearch search;
-  search.set_skin(skin);
-  std::vector<PairCandidate> pairs, wall_pairs;
-  search.build(particles, domain, 0.0, pairs, wall_pairs);
+  const NeighbourSearch search = built_search(particles, domain, skin);
   using granframe::simd::Level;
   namespace simd = granframe::simd;
   const Level cpu = simd::level();
