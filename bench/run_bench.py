@@ -436,7 +436,7 @@ def main():
                       "calls, and the per-row selects eight rows at a time at AVX-512: ninth round), the neighbour "
                       "rebuilds about 13 us more than dry (the wet packing closes up: 6 builds against 1, each a 1.6 ms "
                       "search and a 2.2 ms table merge, one of them 9.6 ms as the table's columns grow: timed one-off, "
-                      "eleventh round). The eleventh round's gains (force columns set instead of cleared, the OpenMP "
+                      "docs/performance.md, eleventh round). The eleventh round's gains (force columns set instead of cleared, the OpenMP "
                       "runtime) took more off the dry step than off the wet one: the driver's median of this ratio was "
                       "1.45 before the round and 1.45-1.55 in its runs (docs/performance.md).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
