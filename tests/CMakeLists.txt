@@ -48,6 +48,7 @@ if(GRANFRAME_SANITIZE)
   list(APPEND GRANFRAME_HOSTILE_TEST_SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_interrupt.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_output.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_hdf5.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_hdf5_journal.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_checkpoint.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_registry.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_generators.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_cli.cpp)
   add_executable(granframe_hostile_tests ${GRANFRAME_HOSTILE_TEST_SOURCES})

@@ -1,6 +1,8 @@
 // RAII wrapper over the HDF5 C API for results files and checkpoints (see granframe/hdf5.hpp).
 #include <granframe/hdf5.hpp>
 
+#include "hdf5_journal.hpp"
+
 #include <hdf5.h>
 
 #include <algorithm>
@@ -615,43 +617,60 @@ namespace {
 
 // Locking stays on, but filesystems without lock support (NFS, Lustre on many clusters) would
 // otherwise make every open fail; HDF5_USE_FILE_LOCKING still overrides both.
-Handle access_plist(const std::string& path) {
+Handle access_plist(const std::string& path, Journal journal) {
   const hid_t id = H5Pcreate(H5P_FILE_ACCESS);
   if (id < 0) fail_file("cannot create file access plist for", path);
   Handle fapl(id, T::plist);
   if (H5Pset_file_locking(fapl.id(), 1, 1) < 0) fail_file("cannot set file locking for", path);
+  if (journal == Journal::undo && H5Pset_driver(fapl.id(), journal_driver(), nullptr) < 0)
+    fail_file("cannot select the journaling driver for", path);
   return fapl;
 }
 
 }  // namespace
 
-File File::create(const std::string& path) {
+File File::create(const std::string& path, Journal journal) {
   silence_library_errors();
-  Handle fapl = access_plist(path);
+  Handle fapl = access_plist(path, journal);
   // Bounds (V18, V18): 1.8 object formats (v2 superblock, compact/dense link storage) but none
   // of the 1.10-only ones (v3 superblock, extensible-array chunk indexes), so any reader on
   // HDF5 >= 1.8 opens the file: h5py 3.7 on bookworm (1.10.8), ParaView's bundled 1.10-1.14,
   // older cluster tools.  EARLIEST would also be readable but gains nothing over 1.8.
   if (H5Pset_libver_bounds(fapl.id(), H5F_LIBVER_V18, H5F_LIBVER_V18) < 0)
     fail_file("cannot set format version bounds for", path);
-  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id());
-  if (id < 0) fail_file("cannot create file", path);
   File f;
-  f.h_ = Handle(id, T::file);
   f.path_ = path;
+  if (journal == Journal::none) {
+    const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id());
+    if (id < 0) fail_file("cannot create file", path);
+    f.h_ = Handle(id, T::file);
+    return f;
+  }
+  // Made whole beside and renamed into place, then reopened: a kill while HDF5 writes the first
+  // superblock leaves no empty file under PATH. A journal left for an older file of that name
+  // would not describe this one.
+  const std::string part = path + ".part";
+  File::create(part).close();
+  std::error_code ec;
+  std::filesystem::remove(path + ".journal", ec);
+  std::filesystem::rename(part, path);
+  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id());
+  if (id < 0) fail_file("cannot open file for writing", path);
+  f.h_ = Handle(id, T::file);
   return f;
 }
 
-File File::open(const std::string& path, bool writable) {
+File File::open(const std::string& path, bool writable, Journal journal) {
   silence_library_errors();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw std::runtime_error("HDF5: cannot open file " + path + ": no such file");
+  roll_back_interrupted_flush(path);
   // Telling "not HDF5 at all" apart from "damaged HDF5" makes the message useful.
   const htri_t is_h5 = H5Fis_hdf5(path.c_str());
   if (is_h5 == 0) throw std::runtime_error("HDF5: cannot open file " + path + ": not an HDF5 file");
   if (is_h5 < 0) fail_file("cannot open file", path);
-  Handle fapl = access_plist(path);
+  Handle fapl = access_plist(path, writable ? journal : Journal::none);
   // No version bounds here: new objects in an existing file still get the oldest format that
   // can hold them, and a high bound below the file's own version would refuse files written by
   // newer tools.

@@ -1,6 +1,7 @@
 // The granframe command line: run, check, plugins, --version (docs/interface.md).
 #include "plugin_loader.hpp"
 #include "scene.hpp"
+#include "results.hpp"
 #include "simulation.hpp"
 
 #include <granframe/version.hpp>
@@ -190,6 +191,20 @@ int cmd_analyze(PluginLoader& loader, Registry& registry, std::shared_ptr<spdlog
   return kExitOk;
 }
 
+int cmd_recover(std::string path) {
+  if (std::filesystem::is_directory(path)) path = Results::live_path_for(path + "/results.h5");
+  if (!std::filesystem::exists(path)) {
+    std::cerr << "granframe recover: " << path << ": no such file (a run that ended cleanly leaves results.h5, which needs no recovery)\n";
+    return kExitUsage;
+  }
+  const h5::RollBack r = h5::roll_back_interrupted_flush(path);
+  if (r.records == 0) std::cout << path << ": no interrupted flush to roll back; the file is as its last flush left it\n";
+  else
+    std::cout << path << ": rolled back an interrupted flush (" << r.bytes << " bytes in " << r.records
+              << " records); the file is as its last complete flush left it\n";
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -241,6 +256,12 @@ int main(int argc, char** argv) {
   analyze->add_option("--set", overrides, "override a key of the analysis scene, e.g. observers.force_pdf.kappa=0.4");
   analyze->add_flag("--verbose", verbose, "debug logging");
 
+  std::string recover_path;
+  auto* recover = app.add_subcommand("recover", "roll a killed run's results.h5.tmp back to its last complete flush, "
+                                                "so that any HDF5 tool opens it (granframe's own readers do this themselves)");
+  recover->add_option("file", recover_path, "the live results file (results.h5.tmp) or the run's output folder")
+      ->required()->check(CLI::ExistingPath);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -261,6 +282,7 @@ int main(int argc, char** argv) {
   try {
     PluginLoader loader(plugin_paths);
     if (plugins->parsed()) return cmd_plugins(loader, registry, json, name);
+    if (recover->parsed()) return cmd_recover(recover_path);
     if (analyze->parsed())
       return cmd_analyze(loader, registry, log, results_path, analysis_scene, observer_names, which, analysis_out, overrides);
 

@@ -16,10 +16,13 @@ namespace granframe {
 namespace fs = std::filesystem;
 
 namespace {
-// A live file this Results does not continue (left by a killed run) is kept, not clobbered.
+// A live file this Results does not continue (left by a killed run) is kept, not clobbered:
+// rolled back to its last flush first, since its journal would not follow the rename.
 void keep_aside(const std::string& live) {
   std::error_code ec;
-  if (fs::exists(live, ec)) fs::rename(live, live + ".bak");
+  if (!fs::exists(live, ec)) return;
+  h5::roll_back_interrupted_flush(live);
+  fs::rename(live, live + ".bak");
 }
 
 // Readers see the old file or the new one, never a partial one.
@@ -44,10 +47,12 @@ std::string Results::xdmf_path_for(const std::string& path) {
 
 Results::Results(const std::string& path) : path_(path), live_path_(live_path_for(path)) {
   keep_aside(live_path_);
-  file_ = h5::File::create(live_path_);
+  file_ = h5::File::create(live_path_, h5::Journal::undo);
   open_live();
   series_group_ = root_.group("series");
   root_.group("observers");
+  // From here on a kill leaves a file with the groups, even before the run's first flush.
+  file_.flush();
 }
 
 void Results::open_live() {
@@ -58,6 +63,7 @@ void Results::open_live() {
 Results::Results(const std::string& path, std::int64_t last_step, const std::string& from)
     : path_(path), live_path_(live_path_for(path)) {
   const std::string source = from.empty() ? path : from;
+  h5::roll_back_interrupted_flush(source);
   if (source != live_path_) {
     // Copy beside, then rename: a crash during the copy leaves no half-copied live file.
     keep_aside(live_path_);
@@ -65,7 +71,7 @@ Results::Results(const std::string& path, std::int64_t last_step, const std::str
     fs::copy_file(source, part, fs::copy_options::overwrite_existing);
     fs::rename(part, live_path_);
   }
-  file_ = h5::File::open(live_path_, true);
+  file_ = h5::File::open(live_path_, true, h5::Journal::undo);
   open_live();
   series_group_ = root_.group("series");
   root_.group("observers");

@@ -264,9 +264,22 @@ TEST_CASE("SIGKILL mid-run leaves a readable file up to the last flush, the prev
   REQUIRE(WTERMSIG(status) == SIGKILL);
   CHECK(slurp(dir / "results.h5") == before);
 
+  // A kill during a flush leaves a file only the journal beside it makes whole again:
+  // `granframe recover` rolls it back to its last complete flush (nothing to do when the kill
+  // fell between flushes, as most do), and then any HDF5 reader opens it.
+  REQUIRE(fs::exists(dir / "results.h5.tmp"));
+  {
+    const int rec = wait_status(spawn({"recover", dir.string()}, dir.string() + ".recover.log"));
+    const std::string said = slurp(dir.string() + ".recover.log");
+    INFO("recover said: " << said);
+    REQUIRE(WIFEXITED(rec));
+    CHECK(WEXITSTATUS(rec) == 0);
+    CHECK(said.find("results.h5.tmp: ") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "results.h5.tmp.journal"));
+    fs::remove(dir.string() + ".recover.log");
+  }
   // The live file opens (HDF5 C API) with every series up to at least the checkpoint: results
   // are flushed before each checkpoint, and every 5000 steps.
-  REQUIRE(fs::exists(dir / "results.h5.tmp"));
   const std::int64_t ckpt = checkpoint_step(dir / "checkpoint.h5");
   {
     auto f = h5::File::open((dir / "results.h5.tmp").string(), false);

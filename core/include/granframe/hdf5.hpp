@@ -108,11 +108,19 @@ class Series {
   std::vector<double> buffer_;
 };
 
+// What a writable file does against a process killed in the middle of a flush. Journal::undo
+// keeps PATH.journal beside it: the bytes of the last flushed file that the writes since then
+// overwrote, emptied when the next flush completes. A killed writer's file is then rolled back to
+// its last complete flush by the next open (roll_back_interrupted_flush); without it, a kill
+// during H5Fflush can leave a file that does not open. Same bytes on disk: any reader opens it.
+enum class Journal { none, undo };
+
 class File {
  public:
   File() = default;
-  static File create(const std::string& path);  // truncates
-  static File open(const std::string& path, bool writable);
+  static File create(const std::string& path, Journal journal = Journal::none);  // truncates
+  // Rolls back a file a killed writer left first (roll_back_interrupted_flush).
+  static File open(const std::string& path, bool writable, Journal journal = Journal::none);
   bool valid() const { return h_.valid(); }
   Group root();
   void flush();   // H5Fflush: what is written so far survives a crash
@@ -129,6 +137,25 @@ class File {
   Handle h_;
   std::string path_;
 };
+
+// A file written with Journal::undo whose writer was killed: puts back the bytes its interrupted
+// flush overwrote (from PATH.journal), which gives the file of its last complete flush, and
+// removes the journal. Nothing to do without a journal. Throws if the writer is still running
+// (it holds the journal's lock).
+struct RollBack {
+  std::size_t records = 0;
+  std::uint64_t bytes = 0;
+};
+RollBack roll_back_interrupted_flush(const std::string& path);
+
+// Fault injection for the crash tests: the process SIGKILLs itself instead of making its
+// (n+1)-th write through the journaling driver from now (journal records and file writes alike).
+namespace testing {
+void kill_after_writes(long n);
+long write_count();  // writes the journaling driver has made in this process
+// Off: the driver writes as HDF5's own sec2 would, with no journal records (the tests' control).
+void save_records(bool on);
+}  // namespace testing
 
 // Errors from HDF5 are thrown as std::runtime_error naming the file, the object and the call;
 // the library's own error stack printing is silenced once, at first use.
