@@ -8,7 +8,8 @@ file(GLOB GRANFRAME_TEST_SOURCES CONFIGURE_DEPENDS
 add_executable(granframe_tests ${GRANFRAME_TEST_SOURCES})
 target_link_libraries(granframe_tests PRIVATE granframe_core Catch2::Catch2 yaml-cpp nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
                       granframe_openmp)  # test_simd runs simd::for_blocks on two threads
-target_include_directories(granframe_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${CMAKE_SOURCE_DIR}/core/src)
+target_include_directories(granframe_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${CMAKE_SOURCE_DIR}/core/src
+                           ${CMAKE_SOURCE_DIR}/plugins)  # header-only pieces of plugins (capillary/exponential.hpp)
 target_compile_definitions(granframe_tests PRIVATE
   GRANFRAME_SOURCE_DIR="${CMAKE_SOURCE_DIR}" GRANFRAME_BINARY_DIR="${CMAKE_BINARY_DIR}"
   GRANFRAME_EXE="$<TARGET_FILE:granframe>")

@@ -225,9 +225,14 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
           }
           const std::size_t n_open = wide ? select_bridges_avx512(vol, gap, f0, rupt, act, take, open, block, m)
                                           : select_bridges(vol, gap, f0, rupt, act, take, open, block, m);
-          for (std::size_t q = 0; q < n_open; ++q) {
-            const std::size_t k = open[q], c = block + k;
-            take[k] = law.attraction(BridgeShape{f0[c], dk[c], rupt[c]}, gap[c]);
+          // A law with a batch form (eight exponentials at a time) computes the same bits with it.
+          if constexpr (requires { law.attractions(f0, dk, gap, open, n_open, block, take, wide); }) {
+            law.attractions(f0, dk, gap, open, n_open, block, take, wide);
+          } else {
+            for (std::size_t q = 0; q < n_open; ++q) {
+              const std::size_t k = open[q], c = block + k;
+              take[k] = law.attraction(BridgeShape{f0[c], dk[c], rupt[c]}, gap[c]);
+            }
           }
           if (set)
             for (std::size_t k = 0; k < m; ++k) fc[block + k] = 0.0 - take[k];
@@ -272,6 +277,10 @@ class Richefeu final : public BridgeLaw {
 
   BridgeShape shape_of(double volume, double ri, double rj) const;
   double attraction(const BridgeShape& s, double gap) const;
+  // take[open[q]] = attraction of row block + open[q] for q < n_open (shapes from the cache
+  // columns), the same bits as attraction(); eight rows at a time where `wide` (AVX-512).
+  void attractions(const double* at_contact, const double* decay, const double* gap, const std::uint32_t* open,
+                   std::size_t n_open, std::size_t block, double* take, bool wide) const;
 
  protected:
   BridgeShape shape(double volume, double ri, double rj) const override { return shape_of(volume, ri, rj); }
