@@ -1,4 +1,4 @@
-// The granframe command line: run, check, plugins, --version (docs/interface.md).
+// The granframe command line: run, check, plugins, analyze, recover, --version (docs/interface.md).
 #include "plugin_loader.hpp"
 #include "scene.hpp"
 #include "results.hpp"

@@ -219,7 +219,16 @@ void interrupted_cleanly(int sig) {
   // Closed and renamed: results.h5 complete, no live file left; the checkpoint is the stop.
   REQUIRE(fs::exists(dir / "results.h5"));
   CHECK_FALSE(fs::exists(dir / "results.h5.tmp"));
+  CHECK_FALSE(fs::exists(dir / "results.h5.tmp.journal"));
   CHECK(fs::exists(dir / "results.xdmf"));
+  {
+    // Nothing to recover after a clean stop: `granframe recover` says so and exits 2.
+    const int rec = wait_status(spawn({"recover", dir.string()}, dir.string() + ".recover.log"));
+    REQUIRE(WIFEXITED(rec));
+    CHECK(WEXITSTATUS(rec) == 2);
+    CHECK(slurp(dir.string() + ".recover.log").find("needs no recovery") != std::string::npos);
+    fs::remove(dir.string() + ".recover.log");
+  }
   {
     auto f = h5::File::open((dir / "results.h5").string(), false);
     auto root = f.root();
