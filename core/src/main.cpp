@@ -198,10 +198,10 @@ int cmd_recover(std::string path) {
     return kExitUsage;
   }
   const h5::RollBack r = h5::roll_back_interrupted_flush(path);
-  if (r.records == 0) std::cout << path << ": no interrupted flush to roll back; the file is as its last flush left it\n";
+  if (r.records == 0) std::cout << path << ": nothing to roll back; the file is as its last flush left it\n";
   else
-    std::cout << path << ": rolled back an interrupted flush (" << r.bytes << " bytes in " << r.records
-              << " records); the file is as its last complete flush left it\n";
+    std::cout << path << ": rolled back what the run overwrote after its last complete flush (" << r.bytes
+              << " bytes in " << r.records << " records); the file is as that flush left it\n";
   return kExitOk;
 }
 
