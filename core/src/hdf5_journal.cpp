@@ -84,6 +84,10 @@ std::string errno_text(const std::string& what, const std::string& path) {
   return what + " " + path + ": " + std::strerror(errno);
 }
 
+// flock, where a filesystem without lock support (ENOSYS, ENOTSUP) counts as locked: the same
+// leniency as HDF5's own file locking with ignore_when_disabled.
+bool lock(int fd, int op) { return flock(fd, op) == 0 || errno == ENOSYS || errno == ENOTSUP; }
+
 bool read_all(int fd, void* buf, std::size_t size, std::uint64_t offset, bool zero_fill) {
   auto* p = static_cast<unsigned char*>(buf);
   while (size > 0) {
@@ -222,7 +226,7 @@ H5FD_t* open_cb(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
       push_error(__func__, H5E_FILE, H5E_CANTOPENFILE, errno_text("cannot open", journal));
       return nullptr;
     }
-    if (flock(f->journal_fd, LOCK_EX | LOCK_NB) != 0 && errno != ENOSYS && errno != ENOTSUP) {
+    if (!lock(f->journal_fd, LOCK_EX | LOCK_NB)) {
       push_error(__func__, H5E_FILE, H5E_CANTLOCKFILE, journal + " is locked: another process is writing " + f->path);
       ::close(f->journal_fd);
       return nullptr;
@@ -374,7 +378,7 @@ herr_t truncate_cb(H5FD_t* file, hid_t, hbool_t) {
 
 herr_t lock_cb(H5FD_t* file, hbool_t rw) {
   JournaledFile& f = *as_file(file);
-  if (flock(f.fd, (rw ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0 && errno != ENOSYS && errno != ENOTSUP) {
+  if (!lock(f.fd, (rw ? LOCK_EX : LOCK_SH) | LOCK_NB)) {
     push_error(__func__, H5E_FILE, H5E_CANTLOCKFILE, errno_text("cannot lock", f.path));
     return -1;
   }
@@ -383,7 +387,7 @@ herr_t lock_cb(H5FD_t* file, hbool_t rw) {
 
 herr_t unlock_cb(H5FD_t* file) {
   JournaledFile& f = *as_file(file);
-  if (flock(f.fd, LOCK_UN) != 0 && errno != ENOSYS && errno != ENOTSUP) {
+  if (!lock(f.fd, LOCK_UN)) {
     push_error(__func__, H5E_FILE, H5E_CANTUNLOCKFILE, errno_text("cannot unlock", f.path));
     return -1;
   }
@@ -428,7 +432,7 @@ RollBack roll_back_interrupted_flush(const std::string& path) {
   if (stat(journal.c_str(), &st) != 0) return {};
   const int journal_fd = ::open(journal.c_str(), O_RDWR | O_CLOEXEC);
   if (journal_fd < 0) throw std::runtime_error(errno_text("HDF5: cannot open", journal));
-  if (flock(journal_fd, LOCK_EX | LOCK_NB) != 0 && errno != ENOSYS && errno != ENOTSUP) {
+  if (!lock(journal_fd, LOCK_EX | LOCK_NB)) {
     ::close(journal_fd);
     throw std::runtime_error("HDF5: " + path + " is being written by a running process (" + journal +
                              " is locked); it can be read once that run ends");

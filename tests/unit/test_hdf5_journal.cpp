@@ -215,8 +215,8 @@ TEST_CASE("hdf5 journal: the file of a writer still running is not rolled back",
     f.flush();
     CHECK(fs::exists(p.string() + ".journal"));
     write_generation(f, 1);
-    f.flush();  // the journal now holds this flush's saved bytes... until it commits
-    write_generation(f, 0);  // overwrites committed bytes again: the journal is not empty
+    f.flush();               // committed: the journal is empty again
+    write_generation(f, 0);  // rewrites flushed datasets in place: their old bytes are journaled
     CHECK(fs::file_size(p.string() + ".journal") > 0);
     try {
       h5::roll_back_interrupted_flush(p.string());
