@@ -114,11 +114,20 @@ inline void one_row(const RowInputs& in, const RowOutputs& out, std::size_t c, G
                      out);
 }
 
+// Which spheres j the AVX-512 rows ask for ahead of reading them: those of the rows `ahead`
+// rows on (none if 0), before `rows_end`, whose j lies in [own_begin, own_end) (another share's
+// sphere comes from its ghost record: touching its lines would pull them from the core that
+// moves it).
+struct JPrefetch {
+  std::size_t ahead = 0, rows_end = 0, own_begin = 0, own_end = 0;
+};
+
 // Rows [b, e) of the pair table with AVX-512 instructions: eight rows at a time, each sphere's
 // three components loaded as one vector and transposed in registers, where the staged block
 // kernel moves every component through memory one by one (docs/performance.md, ninth round).
 // The same operations in the same order as row_geometry, lane by lane: the same bits. Clears
 // the rows' force slots as the block kernel does (clear_forces). Call only where simd::level() is avx512.
-void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost);
+void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost,
+                 const JPrefetch& prefetch);
 
 }  // namespace granframe::pair_geometry

@@ -27,9 +27,10 @@ GF_AVX512 __m512d widen(std::uint64_t bytes) {
 }
 
 
-template <bool Ghosts>
+template <bool Ghosts, bool Prefetch>
 __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInputs& in, const RowOutputs& out,
-                                                                     std::size_t b, std::size_t e, GhostCursor* ghost) {
+                                                                     std::size_t b, std::size_t e, GhostCursor* ghost,
+                                                                     const JPrefetch& prefetch) {
   const double* __restrict x = in.x;
   const double* __restrict v = in.v;
   const double* __restrict w = in.w;
@@ -48,6 +49,20 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
         _mm_prefetch(reinterpret_cast<const char*>(record), _MM_HINT_T0);
         _mm_prefetch(reinterpret_cast<const char*>(record + 8), _MM_HINT_T0);
       }
+    // Sphere j mostly lies a few dozen spheres on from i in the sorted order, in lines the
+    // hardware has not fetched yet; with the arrays beyond L2, asking for all four (x, v, w,
+    // radius) two groups ahead took 20 % off the geometry at 216 000 spheres (docs/performance.md,
+    // thirteenth round). Prefetching only the rows whose j lies far from i had not helped.
+    if constexpr (Prefetch)
+      if (c + prefetch.ahead + 8 <= prefetch.rows_end)
+        for (int k = 0; k < 8; ++k) {
+          const std::size_t later = tj[c + prefetch.ahead + k];
+          if (later - prefetch.own_begin >= prefetch.own_end - prefetch.own_begin) continue;
+          _mm_prefetch(reinterpret_cast<const char*>(x + 3 * later), _MM_HINT_T0);
+          _mm_prefetch(reinterpret_cast<const char*>(v + 3 * later), _MM_HINT_T0);
+          _mm_prefetch(reinterpret_cast<const char*>(w + 3 * later), _MM_HINT_T0);
+          _mm_prefetch(reinterpret_cast<const char*>(in.radius + later), _MM_HINT_T0);
+        }
     // Sphere j's arrays, or its ghost record's (x, v, w contiguous) for another share's sphere.
     const double *xj[8], *vj[8], *wj[8];
     for (int k = 0; k < 8; ++k) {
@@ -113,12 +128,14 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
 #undef GF_AVX512
 }  // namespace
 
-void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost) {
-  if (ghost) rows<true>(in, out, b, e, ghost);
-  else rows<false>(in, out, b, e, nullptr);
+void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost,
+                 const JPrefetch& prefetch) {
+  const bool ahead = prefetch.ahead > 0;
+  if (ghost) ahead ? rows<true, true>(in, out, b, e, ghost, prefetch) : rows<true, false>(in, out, b, e, ghost, prefetch);
+  else ahead ? rows<false, true>(in, out, b, e, nullptr, prefetch) : rows<false, false>(in, out, b, e, nullptr, prefetch);
 }
 #else
-void rows_avx512(const RowInputs&, const RowOutputs&, std::size_t, std::size_t, GhostCursor*) {
+void rows_avx512(const RowInputs&, const RowOutputs&, std::size_t, std::size_t, GhostCursor*, const JPrefetch&) {
   throw std::logic_error("rows_avx512: this build has no AVX-512 kernels (simd::level() cannot be avx512)");
 }
 #endif

@@ -72,7 +72,7 @@ PairForceColumns force_columns(const ContactTable& t) {
 // and a tight loop has too few of them in flight. Measured (docs/performance.md, seventh round):
 // at 216 000 spheres the geometry 16.7 -> 13.7 ms and the scatter 10.3 -> 6.7-7.0 ms per step;
 // at 8000 spheres, whose arrays fit, the geometry's prefetches cost 3-7 %, so they are off there.
-constexpr std::size_t kPrefetchRows = 32;
+constexpr std::size_t kPrefetchRows = 32, kVectorPrefetchRows = 16;
 std::size_t l2_bytes() {
   static const std::size_t size = [] {
     const long s = sysconf(_SC_LEVEL2_CACHE_SIZE);
@@ -421,11 +421,14 @@ void Simulation::compute_geometry(ContactTable& t) {
     // At AVX-512, the rows eight at a time in registers (pair_geometry_avx512.cpp), without the
     // staging: faster at every N measured, prefetching or not (docs/performance.md, ninth round).
     const bool vector_rows = level == simd::Level::avx512;
+    // Its loop is faster than the staging loop's: j's lines are wanted sooner (measured best at
+    // 16 rows, 64 slower than none: docs/performance.md, thirteenth round).
+    const std::size_t vector_ahead = ahead ? kVectorPrefetchRows : 0;
     const int shares = static_cast<int>(share_sphere_.size()) - 1;
     if (shares <= 1 || planned_generation_ != t.generation()) {
       const std::size_t spheres = p.size();
       simd::for_blocks(level, 0, n, 4096, [=](std::size_t b, std::size_t e) {
-        if (vector_rows) pair_geometry::rows_avx512(in, out, b, e, nullptr);
+        if (vector_rows) pair_geometry::rows_avx512(in, out, b, e, nullptr, {vector_ahead, n, 0, spheres});
         else if (ahead) block.template operator()<true>(b, e, nullptr, 0, spheres);
         else block.template operator()<false>(b, e, nullptr, 0, spheres);
       });
@@ -458,7 +461,7 @@ void Simulation::compute_geometry(ContactTable& t) {
           const std::size_t e = std::min(share_row_[k + 1], b + simd::kBlock);
           const std::size_t own_begin = share_sphere_[k], own_end = share_sphere_[k + 1];
           if (vector_rows) {
-            pair_geometry::rows_avx512(in, out, b, e, &cursor);
+            pair_geometry::rows_avx512(in, out, b, e, &cursor, {vector_ahead, share_row_[k + 1], own_begin, own_end});
             continue;
           }
           simd::run(level, [&] {

@@ -158,7 +158,7 @@ TEST_CASE("the wet packing evolves bit for bit the same at every vector level", 
       CHECK(vectorised.active == reference.active);
       CHECK(differing_spheres(vectorised, reference) == 0);
       // The pair loops' prefetching variants, per level (the staged geometry's runs only below
-      // AVX-512, the AVX-512 scatter's only at it).
+      // AVX-512, the AVX-512 geometry's and scatter's only at it).
       CHECK(differing_spheres(run_with(1, kSteps, friction, {}, 1), reference) == 0);
     }
   }
