@@ -18,6 +18,9 @@ struct PairLoad {
 struct PairForceColumns {
   const std::uint8_t* active;
   const double *fn_contact, *fn_cohesion, *normal, *ft, *gap;
+  // fn_cohesion is known to hold +0.0 in every row (no law writes it: the dry stack): the
+  // AVX-512 loop adds +0.0 itself instead of reading 8 B a row (the same sums).
+  bool cohesion_zero = false;
 };
 inline PairLoad pair_load(const PairForceColumns& t, std::size_t c) {
   const double* n = t.normal + 3 * c;

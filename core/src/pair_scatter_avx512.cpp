@@ -64,7 +64,7 @@ GF_AVX512 void add_rows(unsigned active, const Index* ti, const Index* tj, doubl
   (add_row_of<Foreign, K>(active, ti, tj, sum, p0, p1, on_i, on_j), ...);
 }
 
-template <bool Foreign, bool Prefetch>
+template <bool Foreign, bool Prefetch, bool CohesionZero>
 __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"))) void rows(const PairForceColumns& cols,
                                                                      const Index* __restrict ti, const Index* __restrict tj,
                                                                      const double* __restrict radius, double* __restrict sum,
@@ -93,7 +93,8 @@ __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"))) void rows(const Pa
     const Lanes n = deinterleave(_mm512_loadu_pd(n3), _mm512_loadu_pd(n3 + 8), _mm512_loadu_pd(n3 + 16));
     const Lanes s = deinterleave(_mm512_loadu_pd(s3), _mm512_loadu_pd(s3 + 8), _mm512_loadu_pd(s3 + 16));
     // pair_load, lane by lane (-fn as a sign flip, as the scalar unary minus).
-    const __m512d fn = _mm512_add_pd(_mm512_loadu_pd(cols.fn_contact + c), _mm512_loadu_pd(cols.fn_cohesion + c));
+    const __m512d fn = _mm512_add_pd(_mm512_loadu_pd(cols.fn_contact + c),
+                                     CohesionZero ? _mm512_setzero_pd() : _mm512_loadu_pd(cols.fn_cohesion + c));
     const __m512d minus_fn = _mm512_xor_pd(fn, minus_zero);
     const __m512d fx = _mm512_add_pd(_mm512_mul_pd(minus_fn, n.x), s.x);
     const __m512d fy = _mm512_add_pd(_mm512_mul_pd(minus_fn, n.y), s.y);
@@ -118,10 +119,14 @@ __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"))) void rows(const Pa
 
 void scatter_rows_avx512(const PairForceColumns& cols, const Index* ti, const Index* tj, const double* radius, double* sum,
                          std::size_t r0, std::size_t r1, std::size_t p0, std::size_t p1, bool foreign, std::size_t ahead) {
-  if (foreign && ahead) rows<true, true>(cols, ti, tj, radius, sum, r0, r1, p0, p1, ahead);
-  else if (foreign) rows<true, false>(cols, ti, tj, radius, sum, r0, r1, p0, p1, 0);
-  else if (ahead) rows<false, true>(cols, ti, tj, radius, sum, r0, r1, p0, p1, ahead);
-  else rows<false, false>(cols, ti, tj, radius, sum, r0, r1, p0, p1, 0);
+  auto run = [&]<bool Foreign, bool Prefetch>() {
+    if (cols.cohesion_zero) rows<Foreign, Prefetch, true>(cols, ti, tj, radius, sum, r0, r1, p0, p1, ahead);
+    else rows<Foreign, Prefetch, false>(cols, ti, tj, radius, sum, r0, r1, p0, p1, ahead);
+  };
+  if (foreign && ahead) run.template operator()<true, true>();
+  else if (foreign) run.template operator()<true, false>();
+  else if (ahead) run.template operator()<false, true>();
+  else run.template operator()<false, false>();
 }
 #else
 void scatter_rows_avx512(const PairForceColumns&, const Index*, const Index*, const double*, double*, std::size_t,

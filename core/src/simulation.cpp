@@ -697,7 +697,8 @@ void Simulation::scatter_forces() {
   auto& p = particles_;
   auto& t = pairs_;
   scatter_sum_.resize(6 * p.size());
-  const PairForceColumns cols = force_columns(t);
+  PairForceColumns cols = force_columns(t);
+  cols.cohesion_zero = (zero_columns_ & Interaction::fn_cohesion_column) != 0;
   double* pf = reinterpret_cast<double*>(p.force.data());
   double* pt = reinterpret_cast<double*>(p.torque.data());
   const int shares = static_cast<int>(share_sphere_.size()) - 1;
