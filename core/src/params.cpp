@@ -63,7 +63,7 @@ std::string num(double v) {
 std::string ParamSpec::range_text() const {
   if (type == ParamType::choice) {
     std::string s = "one of ";
-    for (std::size_t k = 0; k < choices.size(); ++k) s += (k ? "|" : "") + choices[k];
+    for (std::size_t k = 0; k < choices.size(); ++k) s.append(k ? "|" : "").append(choices[k]);
     return s;
   }
   if (!min && !max) return "";
@@ -80,15 +80,16 @@ std::string ParamSpec::value_text(const ParamValue& v) const {
     std::string operator()(const Vec3& x) const { return fmt::format("[{}, {}, {}]", num(x[0]), num(x[1]), num(x[2])); }
     std::string operator()(const std::vector<double>& l) const {
       std::string s = "[";
-      for (std::size_t k = 0; k < l.size(); ++k) s += (k ? ", " : "") + num(l[k]);
-      return s + "]";
+      for (std::size_t k = 0; k < l.size(); ++k) s.append(k ? ", " : "").append(num(l[k]));
+      return s.append("]");
     }
     std::string operator()(const std::vector<std::string>& l) const {
       std::string s = "[";
-      for (std::size_t k = 0; k < l.size(); ++k) s += (k ? ", " : "") + l[k];
-      return s + "]";
+      for (std::size_t k = 0; k < l.size(); ++k) s.append(k ? ", " : "").append(l[k]);
+      return s.append("]");
     }
-    std::string operator()(const BoxValue& b) const { return "[" + (*this)(b[0]) + ", " + (*this)(b[1]) + "]"; }
+    // fmt rather than "[" + string: GCC 12 warns of an overlap (-Wrestrict) in the inlined insert, wrongly.
+    std::string operator()(const BoxValue& b) const { return fmt::format("[{}, {}]", (*this)(b[0]), (*this)(b[1])); }
   };
   return std::visit(V{}, v);
 }

@@ -37,6 +37,26 @@ TEST_CASE("parameter values are validated against type and range", "[params]") {
   CHECK(parse_param_value(YAML::Load("[[0,0,0],[1,1,1]]"), s, v).empty());
 }
 
+// The texts that `granframe describe`, the stage log and the range errors print.
+TEST_CASE("parameter values and ranges print as a scene would write them", "[params]") {
+  ParamSpec s;
+  CHECK(s.value_text(ParamValue{2.5}) == "2.5");
+  CHECK(s.value_text(ParamValue{std::int64_t{7}}) == "7");
+  CHECK(s.value_text(ParamValue{true}) == "true");
+  CHECK(s.value_text(ParamValue{Vec3(1, 0, -2)}) == "[1, 0, -2]");
+  CHECK(s.value_text(ParamValue{std::vector<double>{}}) == "[]");
+  CHECK(s.value_text(ParamValue{std::vector<double>{0.5, 3}}) == "[0.5, 3]");
+  CHECK(s.value_text(ParamValue{std::vector<std::string>{"a", "bc"}}) == "[a, bc]");
+  CHECK(s.value_text(ParamValue{BoxValue{Vec3(0, 0, 0), Vec3(1, 2, 3)}}) == "[[0, 0, 0], [1, 2, 3]]");
+  s.min = 0;
+  s.max = 1;
+  s.max_exclusive = true;
+  CHECK(s.range_text() == "[0, 1)");
+  s.type = ParamType::choice;
+  s.choices = {"half_step", "predicted"};
+  CHECK(s.range_text() == "one of half_step|predicted");
+}
+
 TEST_CASE("did you mean proposes close names only", "[params]") {
   CHECK(did_you_mean("alpha_nn", {"alpha_n", "clip"}) == "alpha_n");
   CHECK(did_you_mean("zzzzzz", {"alpha_n", "clip"}).empty());
