@@ -627,7 +627,7 @@ void pack_handover(int share, const Handover& h, const PairForceColumns& cols, c
 template <bool Foreign, bool Prefetch>
 void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const Index* __restrict ti, const Index* __restrict tj,
                    const double* __restrict radius, const Handover& h, double* __restrict sum, double* __restrict pf,
-                   double* __restrict pt, std::size_t ahead, bool wide, bool set) {
+                   double* __restrict pt, std::size_t ahead, bool wide, bool set, bool zeroed) {
   const std::size_t p0 = span.sphere_begin, p1 = span.sphere_end, r0 = span.row_begin, r1 = span.row_end;
   const std::uint32_t* __restrict foreign_start = h.foreign_start;
   const std::uint32_t* __restrict foreign_row = h.foreign_row;
@@ -640,10 +640,13 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
   // Earlier shares' rows first (a foreign list is in table order). Only the spheres that other
   // shares' rows name have a foreign list: visited through their list rather than by a test per
   // sphere (assembly at 2 threads -5 %: docs/performance.md, tenth round).
-  for (std::size_t i = p0; i < p1; ++i) {
-    double* s = sum + 6 * i;
-    s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
-  }
+  // `zeroed`: the last scatter left the sums at 0 as it read them out (below), which saves a
+  // pass of stores over 48 B a sphere.
+  if (!zeroed)
+    for (std::size_t i = p0; i < p1; ++i) {
+      double* s = sum + 6 * i;
+      s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
+    }
   if constexpr (Foreign)
     for (const std::uint32_t* named = span.named_begin; named != span.named_end; ++named) {
       const std::size_t i = *named;
@@ -674,21 +677,23 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
   // `set`: the forces were not cleared (nothing wrote them this step): 0.0 + s, the same bits.
   if (set)
     for (std::size_t i = p0; i < p1; ++i) {
-      const double* s = sum + 6 * i;
+      double* s = sum + 6 * i;
       for (int a = 0; a < 3; ++a) {
         pf[3 * i + a] = 0.0 + s[a];
         pt[3 * i + a] = 0.0 + s[3 + a];
       }
+      s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
     }
   else
     for (std::size_t i = p0; i < p1; ++i) {
-      const double* s = sum + 6 * i;
+      double* s = sum + 6 * i;
       pf[3 * i] += s[0];
       pf[3 * i + 1] += s[1];
       pf[3 * i + 2] += s[2];
       pt[3 * i] += s[3];
       pt[3 * i + 1] += s[4];
       pt[3 * i + 2] += s[5];
+      s[0] = s[1] = s[2] = s[3] = s[4] = s[5] = 0.0;
     }
 }
 }  // namespace
@@ -696,6 +701,10 @@ void scatter_share(const ShareSpan& span, const PairForceColumns& cols, const In
 void Simulation::scatter_forces() {
   auto& p = particles_;
   auto& t = pairs_;
+  // Every sum a scatter adds to belongs to a share, whose sums it sets back to 0 as it reads
+  // them out: between scatters of one plan the array holds zeros (new elements too).
+  const bool zeroed = sums_zeroed_;
+  sums_zeroed_ = !share_sphere_.empty() && share_sphere_.back() == p.size();
   scatter_sum_.resize(6 * p.size());
   PairForceColumns cols = force_columns(t);
   cols.cohesion_zero = (zero_columns_ & Interaction::fn_cohesion_column) != 0;
@@ -725,8 +734,8 @@ void Simulation::scatter_forces() {
   captured_generation_ = t.generation();
   if (shares == 1) {
     // A template parameter: the test in the loop, even never taken, cost 10 % of the scatter.
-    if (ahead) scatter_share<false, true>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide, set);
-    else scatter_share<false, false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide, set);
+    if (ahead) scatter_share<false, true>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide, set, zeroed);
+    else scatter_share<false, false>(span(0), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide, set, zeroed);
     if (capture) capture_share_events(0);
     return;
   }
@@ -740,8 +749,8 @@ void Simulation::scatter_forces() {
     for (int k = omp_get_thread_num(); k < shares; k += n) pack_handover(k, h, cols, t.j.data(), p.radius.data());
 #pragma omp barrier
     for (int k = omp_get_thread_num(); k < shares; k += n) {
-      if (ahead) scatter_share<true, true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide, set);
-      else scatter_share<true, false>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide, set);
+      if (ahead) scatter_share<true, true>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, ahead, wide, set, zeroed);
+      else scatter_share<true, false>(span(k), cols, t.i.data(), t.j.data(), p.radius.data(), h, scatter_sum_.data(), pf, pt, 0, wide, set, zeroed);
       if (capture) capture_share_events(k);
     }
   }

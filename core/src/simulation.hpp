@@ -188,6 +188,7 @@ class Simulation {
   std::vector<double> ghost_copy_;
   mutable std::vector<double> kinetic_chunks_;  // kinetic_energy()'s partial sums
   std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
+  bool sums_zeroed_ = false;         // the last scatter left every element of scatter_sum_ at 0
   std::uint64_t planned_generation_ = ~std::uint64_t{0};  // pair-table generation the plan was made for
 
   std::vector<std::unique_ptr<Component>> owned_;
