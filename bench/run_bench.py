@@ -431,14 +431,16 @@ def main():
                           "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
-                      "dry one, which every pass pays for (geometry, friction, assembly); the capillary law adds 70-90 us "
-                      "(an exponential per step for each of the ~13 000 bridges across a gap, in a loop of independent "
-                      "calls, and the per-row selects eight rows at a time at AVX-512: ninth round), the neighbour "
-                      "rebuilds about 13 us more than dry (the wet packing closes up: 6 builds against 1, each a 1.6 ms "
-                      "search and a 2.2 ms table merge, one of them 9.6 ms as the table's columns grow: timed one-off, "
-                      "docs/performance.md, eleventh round). The eleventh round's gains (force columns set instead of cleared, the OpenMP "
-                      "runtime) took more off the dry step than off the wet one: the driver's median of this ratio was "
-                      "1.45 before the round and 1.45-1.55 in its runs (docs/performance.md).")
+                      "dry one, which every pass pays for (geometry, friction, assembly: each costs the same per row wet "
+                      "and dry), and that alone makes the wet step about 1.3 x the dry one; the capillary law adds about "
+                      "15 % of the dry step (an exponential per step for each bridge across a gap, eight at a time at "
+                      "AVX-512: twelfth round; the selection of the open bridges among every row), the neighbour rebuilds "
+                      "about 13 us a step more than dry (the wet packing closes up: 6 builds against 1, each a 1.6 ms "
+                      "search and a 2.2 ms table merge: timed one-off, docs/performance.md, eleventh round). Each "
+                      "round's gains on the dry step raise the ratio unless the wet step gains as much: the thirteenth "
+                      "round's scatter saving a read of fn_cohesion, which the capillary law writes, applies to the dry "
+                      "step only; the driver's median of this ratio has been 1.45-1.50 since the twelfth round "
+                      "(docs/performance.md).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         tls = [s[5] for s in scaling]
         n_big, _, t_big, _, nb_big, tl_big, _ = scaling[-1]
@@ -461,16 +463,21 @@ def main():
                       f"at N = 8000 granframe takes {s8[2] / s8[5]:.2f} x LAMMPS's time. Beyond, every pass streams its "
                       f"columns from memory: at N = {n_big} a step moves about {rate:.0f} GB/s (counted: ~400 bytes of "
                       "columns per pair row, ~370 per sphere for the integrator), against what one core streams ("
-                      f"{probe_text}).{growth} What costs the pair passes more is reading sphere j: a one-off run with every row's j replaced by i + 1 "
-                      "(physics wrong, timing only) halved the geometry at 216 000 spheres and took 7 % off it at 8000. "
-                      "Which level of the caches those reads miss cannot be counted here (the VM exposes no hardware "
-                      "counters), and none of the remedies tried moved it (docs/performance.md, tenth round): prefetching "
-                      "sphere j for the rows whose j lies far from i in the Morton order, prefetching the output lines "
-                      "for writing, huge pages (each within 2 %), non-temporal stores of the geometry's columns, one "
-                      "packed record per sphere for the geometry (both slower), the Hilbert order instead of the Morton order (within 5 %); earlier rounds: chunked passes (no gain), "
-                      "prefetching j in the scatter (kept: -17 % at 216 000). LAMMPS on the same packings and cores grows "
-                      f"by {max(tls) / min(tls):.2f} x over the same range: leaving the caches costs both codes; granframe "
-                      f"takes {t_big / tl_big:.2f} x LAMMPS's time at N = {n_big}.")
+                      f"{probe_text}).{growth} Reading sphere j at random had cost the geometry most of its growth; "
+                      "since the thirteenth round its AVX-512 loop asks for each row's sphere j two groups of rows ahead "
+                      "(-28 % at 216 000 spheres), and what is left of j's cost is small beside the streams: at 216 000 "
+                      "spheres the geometry took 0.61 s over 74 steps with j prefetched, 0.48 s with every row's j "
+                      "replaced by i + 1000 (one more sequential stream; physics wrong, timing only) and 0.37 s with "
+                      "i + 1 (j's lines those of i) (docs/performance.md, thirteenth round). What would flatten the "
+                      "curve further is fewer bytes per step: passes fused (the geometry into the friction law, the "
+                      "friction law into the scatter), which changes the contract between the kernel and the laws, "
+                      "or chunked execution, which the friction law's per-sphere contact count stands in the way of. "
+                      "Tried and not kept: prefetching only the rows whose j lies far from i, prefetching the output "
+                      "lines for writing, huge pages (each within 2 %), non-temporal stores of the geometry's columns, "
+                      "one packed record per sphere for the geometry (both slower), the Hilbert order instead of the "
+                      "Morton order (within 5 %), chunked passes before the AVX-512 loops (no gain). LAMMPS on the same "
+                      f"packings and cores grows by {max(tls) / min(tls):.2f} x over the same range: leaving the caches "
+                      f"costs both codes; granframe takes {t_big / tl_big:.2f} x LAMMPS's time at N = {n_big}.")
     if len(scaling) >= 2 and 1024 * (scaling[-1][3] - scaling[-2][3]) / (scaling[-1][0] - scaling[-2][0]) > 1000:
         limits.append("- **memory**: the contact table is about 70 % of it (3.8 candidate pairs per sphere, each with keys, "
                       "indices, shift, gap, reduced mass, normal, relative velocity, three force columns, flags and the "
