@@ -72,6 +72,7 @@ PairForceColumns force_columns(const ContactTable& t) {
 // and a tight loop has too few of them in flight. Measured (docs/performance.md, seventh round):
 // at 216 000 spheres the geometry 16.7 -> 13.7 ms and the scatter 10.3 -> 6.7-7.0 ms per step;
 // at 8000 spheres, whose arrays fit, the geometry's prefetches cost 3-7 %, so they are off there.
+// The AVX-512 geometry alike (thirteenth round): 9.4 -> 6.7 ms at 216 000, +13 % at 8000 if forced.
 constexpr std::size_t kPrefetchRows = 32, kVectorPrefetchRows = 16;
 std::size_t l2_bytes() {
   static const std::size_t size = [] {
