@@ -41,7 +41,9 @@ class ParamBuilder {
   explicit ParamBuilder(ParamSpec& s) : s_(s) {}
   ParamBuilder& unit(std::string u) { s_.unit = std::move(u); return *this; }
   ParamBuilder& doc(std::string d) { s_.doc = std::move(d); return *this; }
-  ParamBuilder& def(ParamValue v) { s_.default_value = std::move(v); s_.required = false; return *this; }
+  // By reference and copied: GCC 12 warned (-Wmaybe-uninitialized, wrongly) of the variant's move
+  // in the sanitizer build.
+  ParamBuilder& def(const ParamValue& v) { s_.default_value.emplace(v); s_.required = false; return *this; }
   ParamBuilder& required() { s_.required = true; s_.default_value.reset(); return *this; }
   ParamBuilder& optional() { s_.required = false; s_.default_value.reset(); return *this; }
   ParamBuilder& min(double v, bool exclusive = false) { s_.min = v; s_.min_exclusive = exclusive; return *this; }
