@@ -2,9 +2,9 @@
 # SIGKILLs real granframe runs at random times and reads what each leaves, as it lies and after
 # `granframe recover` (the figures of docs/output.md, "How the file stays readable"):
 #   tools/kill_loop.sh [-n KILLS] [-g GRANFRAME]      (default 300 kills, build/bin/granframe)
-# The scene is the interrupt test's (64 spheres, a flush every 5000 steps, ~0.4 s a run); each
-# run is killed after 5-355 ms. A file "reads" when h5py (Debian's, /usr/bin/python3) visits
-# every dataset and attribute. Prints one line per kill, then the counts.
+# The scene is the interrupt tests' (tests/support/interrupt.yaml: 64 spheres, a flush every 5000
+# steps, ~0.4 s a run); each run is killed after 5-355 ms. A file "reads" when h5py (Debian's,
+# /usr/bin/python3) visits every dataset and attribute. Prints one line per kill, then the counts.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kills=300 exe=build/bin/granframe
@@ -22,26 +22,6 @@ fi
 [ -x "$exe" ] || { echo "kill_loop: no granframe at $exe (build first, or -g PATH)" >&2; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-cat > "$work/scene.yaml" << 'EOF'
-granframe: 1
-name: interrupt
-seed: 11
-materials: {glass: {density: 2700}}
-domain: {box: [[0, 0, 0], [0.0048, 0.0048, 0.0048]], periodic: true}
-particles:
-  - {generate: lattice, diameter: 0.001, spacing: 0.0012, material: glass, random_velocity: 0.05,
-     region: {box: [[0, 0, 0], [0.0048, 0.0048, 0.0048]]}}
-integrator: {type: velocity_verlet, dt: 1.0e-6}
-interactions:
-  - {type: elastic/linear, kn: 1000}
-  - {type: damping/normal_viscous, alpha_n: 0.3}
-observers:
-  - {type: snapshot, every: 2000, at: end}
-output: {series_every: 50, flush_every: 5000, checkpoint_every_s: 0.1}
-stages:
-  - {name: first, until: {steps: 40000}}
-  - {name: second, set: {integrator.dt: 5.0e-7}, until: {steps: 60000}}
-EOF
 cat > "$work/read.py" << 'EOF'
 import sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
@@ -57,7 +37,7 @@ ended=0 broken_raw=0 broken_after=0 rolled=0
 for k in $(seq 1 "$kills"); do
   d=$work/run
   rm -rf "$d"
-  "$exe" run "$work/scene.yaml" -o "$d" --quiet --threads 1 > /dev/null 2>&1 &
+  "$exe" run tests/support/interrupt.yaml -o "$d" --quiet --threads 1 > /dev/null 2>&1 &
   pid=$!
   t=0.$(printf "%03d" $((RANDOM % 350 + 5)))
   sleep "$t"

@@ -22,28 +22,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// 64 spheres colliding in a periodic box, ~1 s on one thread (~10 s under ASan): long enough that
-// a signal sent after the first checkpoint and snapshot flush lands mid-run on a fast machine.
-// Snapshots every 2000 steps and one at the end (the state compared across runs).
-const char* kScene = R"(granframe: 1
-name: interrupt
-seed: 11
-materials: {glass: {density: 2700}}
-domain: {box: [[0, 0, 0], [0.0048, 0.0048, 0.0048]], periodic: true}
-particles:
-  - {generate: lattice, diameter: 0.001, spacing: 0.0012, material: glass, random_velocity: 0.05,
-     region: {box: [[0, 0, 0], [0.0048, 0.0048, 0.0048]]}}
-integrator: {type: velocity_verlet, dt: 1.0e-6}
-interactions:
-  - {type: elastic/linear, kn: 1000}
-  - {type: damping/normal_viscous, alpha_n: 0.3}
-observers:
-  - {type: snapshot, every: 2000, at: end}
-output: {series_every: 50, flush_every: 5000, checkpoint_every_s: 0.1}
-stages:
-  - {name: first, until: {steps: 40000}}
-  - {name: second, set: {integrator.dt: 5.0e-7}, until: {steps: 60000}}
-)";
+// The scene, tests/support/interrupt.yaml (tools/kill_loop.sh kills it too): 64 spheres colliding
+// in a periodic box, ~1 s on one thread; snapshots every 2000 steps and one at the end (the state
+// compared across runs), whose last step is this.
 constexpr double kLastStep = 100000;
 
 // Every path is per process: ctest runs these test cases in parallel.
@@ -51,14 +32,7 @@ fs::path temp(const std::string& name) {
   return fs::temp_directory_path() / ("granframe_interrupt." + std::to_string(getpid()) + "." + name);
 }
 
-fs::path scene_file() {
-  static const fs::path p = [] {
-    const fs::path f = temp("scene.yaml");
-    std::ofstream(f) << kScene;
-    return f;
-  }();
-  return p;
-}
+fs::path scene_file() { return fs::path(GRANFRAME_SOURCE_DIR) / "tests/support/interrupt.yaml"; }
 
 // fork + exec of the granframe executable, its output to `log`; returns the child's pid.
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
@@ -111,13 +85,12 @@ std::map<std::int64_t, Vec3> final_positions(const fs::path& results) {
   return out;
 }
 
-// Removes this process's reference run and scene at exit.
+// Removes this process's reference run at exit.
 struct Cleanup {
   ~Cleanup() {
     std::error_code ec;
     fs::remove_all(temp("ref"), ec);
     fs::remove(temp("ref.log"), ec);
-    fs::remove(temp("scene.yaml"), ec);
   }
 };
 
