@@ -51,7 +51,7 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
       }
     // Sphere j mostly lies a few dozen spheres on from i in the sorted order, in lines the
     // hardware has not fetched yet; with the arrays beyond L2, asking for all four (x, v, w,
-    // radius) two groups ahead took 20 % off the geometry at 216 000 spheres (docs/performance.md,
+    // radius) two groups ahead took 28 % off the geometry at 216 000 spheres (docs/performance.md,
     // thirteenth round). Prefetching only the rows whose j lies far from i had not helped.
     if constexpr (Prefetch)
       if (c + prefetch.ahead + 8 <= prefetch.rows_end)
