@@ -430,12 +430,22 @@ def main():
                           "parallel loops of a step ends in a barrier waiting for the descheduled one. Rerun on a quiet "
                           "machine (docs/performance.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
+        def row_us(table, name):  # a timer-table row's us per step (0 if absent)
+            mm = re.search(r"([0-9.e+-]+) us/step\s+" + re.escape(name) + r"\s*$", table, flags=re.M)
+            return float(mm.group(1)) if mm else 0.0
+        def step_us(table):
+            return sum(float(x) for x in re.findall(r"([0-9.e+-]+) us/step", table))
+        dry_t, wet_t = profile[("dry", 1)][1], profile[("wet", 1)][1]
+        cap = row_us(wet_t, "capillary/richefeu")
+        nbr = row_us(wet_t, "(kernel) neighbour check and rebuild") - row_us(dry_t, "(kernel) neighbour check and rebuild")
+        builds = f"{nbinfo['wet'][0]} builds against {nbinfo['dry'][0]}" if nbinfo.get("wet") and nbinfo.get("dry") else "more builds"
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "
                       "dry one, which every pass pays for (geometry, friction, assembly: each costs the same per row wet "
-                      "and dry), and that alone makes the wet step about 1.3 x the dry one; the capillary law adds about "
-                      "15 % of the dry step (an exponential per step for each bridge across a gap, eight at a time at "
-                      "AVX-512: twelfth round; the selection of the open bridges among every row), the neighbour rebuilds "
-                      "about 13 us a step more than dry (the wet packing closes up: 6 builds against 1, each a 1.6 ms "
+                      "and dry), and that alone makes the wet step about 1.3 x the dry one; the capillary law adds "
+                      f"{cap:.0f} us a step, {100 * cap / step_us(dry_t):.0f} % of the dry step (the profiles below, 1 "
+                      "thread: an exponential per step for each bridge across a gap, eight at a time at AVX-512: twelfth "
+                      "round; the selection of the open bridges among every row), the neighbour check and rebuilds "
+                      f"{nbr:.0f} us a step more than dry (the wet packing closes up: {builds}, each a 1.6 ms "
                       "search and a 2.2 ms table merge: timed one-off, docs/performance.md, eleventh round). Each "
                       "round's gains on the dry step raise the ratio unless the wet step gains as much: the thirteenth "
                       "round's scatter saving a read of fn_cohesion, which the capillary law writes, applies to the dry "
