@@ -24,7 +24,7 @@ endif()
 
 # Version and build fingerprint: a plugin compiled against another kernel is refused.
 # The plugin ABI: bumped whenever a change to the SDK headers breaks binary compatibility.
-set(GRANFRAME_ABI_VERSION 5)
+set(GRANFRAME_ABI_VERSION 6)
 string(TIMESTAMP GRANFRAME_BUILD_DATE "%Y-%m-%d" UTC)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/include/granframe/version.hpp @ONLY)

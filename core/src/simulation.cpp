@@ -226,10 +226,12 @@ void Simulation::build() {
   // loaded start (gravity, initial overlaps, damping on initial velocities) is first order in
   // dt (docs/numerics.md, tests/laws/test_integrators.cpp).
   if (!resuming) {
+    ctx_->initial_forces = true;
     particles_.clear_forces();
     run_phase(Phase::pre_force);
     interaction_phase();
     run_phase(Phase::post_force);
+    ctx_->initial_forces = false;
   }
   lightest_reduced_mass_ = lightest_pair(particles_).reduced_mass;
   last_guard_kinetic_energy_ = peak_kinetic_energy_ = kinetic_energy();

@@ -22,32 +22,67 @@ namespace {
 // reads it.
 constexpr double kNotInCone = 1e30;
 
-// The law at one contact in overlap, for the branch-free loops: the sliding velocity (vx, vy,
-// vz), the mobilisation the contract above defines, and the factor that turns the sliding
-// velocity into the force on i (0 at rest). inverse_mass is the spheres' shared compliance
-// (Limited only); 0 gives a cap of inf or NaN, which simd::min(viscous, cap) ignores, as a branch
-// on inverse_mass > 0 would.
-struct Sliding {
-  double vx, vy, vz, mobilisation, factor;
+// The relaxed update's memory of a row, carried to its next step (docs/laws.md):
+// h = keep ft - w gamma_t vt, 0 out of overlap.
+constexpr const char* kHistoryColumns[3] = {"friction_history_x", "friction_history_y", "friction_history_z"};
+
+// The law at one contact in overlap, for the branch-free loops: the force on i (fx, fy, fz),
+// the mobilisation the contract above defines and, relaxed, the row's history h for its next
+// step. Explicit: the printed law. Relaxed: the viscous force is implicit in the sliding
+// velocity, ft = gamma_t vt(next step), with vt(next) predicted from this step's vt, its change
+// over the last step and the change of this force, through the spheres' shared compliance
+// inverse_mass (a Gershgorin bound on how a unit force moves every coupled contact); then the
+// Coulomb cap. A constant vt is a fixed point at the printed force whatever the compliance.
+// relax = gamma_t dt / (the integrator's viscous rate limit); inverse_mass 0 (imposed motion)
+// keeps nothing and gives the printed law. trend: 1 to extrapolate vt by its last change, 0
+// where the integrator's velocities are predictions already (Integrator::viscous_rate_limit < 1).
+struct Friction {
+  double fx, fy, fz, mobilisation, hx, hy, hz;
 };
 
-template <bool Limited>
-inline Sliding slide(double nx, double ny, double nz, double vx, double vy, double vz, double fn_contact,
-                     double inverse_mass, double mu, double gamma_t, double rate_limit, double dt) {
+template <bool Relaxed>
+inline Friction friction_at(double nx, double ny, double nz, double vx, double vy, double vz, double fn_contact,
+                            double inverse_mass, double qx, double qy, double qz, double mu, double gamma_t,
+                            double relax, double trend) {
   const double vn = vx * nx + vy * ny + vz * nz;
-  Sliding r;
-  r.vx = vx - vn * nx;
-  r.vy = vy - vn * ny;
-  r.vz = vz - vn * nz;
-  const double speed = std::sqrt(r.vx * r.vx + r.vy * r.vy + r.vz * r.vz);
+  const double sx = vx - vn * nx, sy = vy - vn * ny, sz = vz - vn * nz;
+  const double speed = std::sqrt(sx * sx + sy * sy + sz * sz);
   const double coulomb = mu * simd::max(0.0, fn_contact);
-  double viscous = gamma_t * speed;
+  const double viscous = gamma_t * speed;
   const bool moving = speed > 0.0;
   const double at_rest_or_sliding = moving ? kNotInCone : 0.0;
+  Friction r;
   r.mobilisation = coulomb > 0 ? viscous / coulomb : at_rest_or_sliding;
-  if constexpr (Limited) viscous = simd::min(viscous, rate_limit * speed / (dt * inverse_mass));
-  const double scale = simd::min(viscous, coulomb) / speed;
-  r.factor = moving ? scale : 0.0;
+  if constexpr (!Relaxed) {
+    const double scale = simd::min(viscous, coulomb) / speed;
+    const double factor = moving ? scale : 0.0;
+    r.fx = factor * sx;
+    r.fy = factor * sy;
+    r.fz = factor * sz;
+    r.hx = r.hy = r.hz = 0.0;
+  } else {
+    const double a = relax * inverse_mass;  // gamma_t dt / mt of the stiffest coupled mode, bounded
+    const double w = 1.0 / (1.0 + a);
+    const double keep = a * w;
+    // The carried part, turned into this step's tangent plane. trend 1: vt(next) extrapolated
+    // from the last step's change of vt (in the history); a row with no history (new in
+    // overlap) has none, and its vt counts once.
+    const double qn = qx * nx + qy * ny + qz * nz;
+    const double px = qx - qn * nx, py = qy - qn * ny, pz = qz - qn * nz;
+    const bool first = qx == 0.0 && qy == 0.0 && qz == 0.0;
+    const double take = (first ? 1.0 : 1.0 + trend) * (w * gamma_t);
+    const double tx = take * sx + px, ty = take * sy + py, tz = take * sz + pz;
+    const double size2 = tx * tx + ty * ty + tz * tz;
+    const double cap = coulomb / std::sqrt(size2);
+    const double scale = size2 > coulomb * coulomb ? cap : 1.0;
+    r.fx = scale * tx;
+    r.fy = scale * ty;
+    r.fz = scale * tz;
+    const double carry = trend * (w * gamma_t);
+    r.hx = keep * r.fx - carry * sx;
+    r.hy = keep * r.fy - carry * sy;
+    r.hz = keep * r.fz - carry * sz;
+  }
   return r;
 }
 
@@ -56,6 +91,7 @@ struct SlideColumns {
   const double *gap, *normal, *rel_v, *reduced_mass, *compliance;
   const Index *ti, *tj;
   double *fn_contact, *ft, *mobilisation;
+  double* history[3];
 };
 // The block kernel's operations for eight consecutive rows at a time in AVX-512 registers:
 // the columns loaded whole (three vectors hold eight rows of a three-component column), the
@@ -64,15 +100,17 @@ struct SlideColumns {
 // the results stored whole; the same bits as the block kernel (tests/unit/test_thread_determinism.cpp
 // runs every level). Returns how many rows it took (whole groups of eight).
 #if GRANFRAME_SIMD_ROWS
-template <bool Limited, bool Fused>
+template <bool Relaxed, bool Fused>
 __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t slide_rows_avx512(
-    const SlideColumns& col, std::size_t b, std::size_t m, double mu, double gamma_t, double rate_limit, double dt,
-    double kn, double dashpot, bool set_ft) {
+    const SlideColumns& col, std::size_t b, std::size_t m, double mu, double gamma_t, double relax, double kn,
+    double dashpot, double trend, bool set_ft, bool write_history) {
   using simd::avx512::deinterleave;
   using simd::avx512::Lanes;
-  const __m512d zero = _mm512_setzero_pd(), not_in_cone = _mm512_set1_pd(kNotInCone);
-  const __m512d mu_v = _mm512_set1_pd(mu), gamma_v = _mm512_set1_pd(gamma_t), rate_v = _mm512_set1_pd(rate_limit),
-                dt_v = _mm512_set1_pd(dt), kn_v = _mm512_set1_pd(kn), damping_v = _mm512_set1_pd(-dashpot);
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), trend_v = _mm512_set1_pd(trend),
+                one_and_trend = _mm512_set1_pd(1.0 + trend),
+                not_in_cone = _mm512_set1_pd(kNotInCone);
+  const __m512d mu_v = _mm512_set1_pd(mu), gamma_v = _mm512_set1_pd(gamma_t), relax_v = _mm512_set1_pd(relax),
+                kn_v = _mm512_set1_pd(kn), damping_v = _mm512_set1_pd(-dashpot);
   std::size_t k = 0;
   for (; k + 8 <= m; k += 8) {
     const std::size_t c = b + k;
@@ -93,31 +131,56 @@ __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t slide_rows_avx5
     } else {
       fn = _mm512_loadu_pd(col.fn_contact + c);
     }
-    // slide<Limited>, lane by lane
+    // friction_at<Relaxed>, lane by lane
     const __m512d vn = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(v.x, n.x), _mm512_mul_pd(v.y, n.y)), _mm512_mul_pd(v.z, n.z));
     const __m512d sx = _mm512_sub_pd(v.x, _mm512_mul_pd(vn, n.x)), sy = _mm512_sub_pd(v.y, _mm512_mul_pd(vn, n.y)),
                   sz = _mm512_sub_pd(v.z, _mm512_mul_pd(vn, n.z));
     const __m512d speed =
         _mm512_sqrt_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(sx, sx), _mm512_mul_pd(sy, sy)), _mm512_mul_pd(sz, sz)));
     const __m512d coulomb = _mm512_mul_pd(mu_v, _mm512_max_pd(fn, zero));
-    __m512d viscous = _mm512_mul_pd(gamma_v, speed);
+    const __m512d viscous = _mm512_mul_pd(gamma_v, speed);
     const __mmask8 moving = _mm512_cmp_pd_mask(speed, zero, _CMP_GT_OQ);
     const __m512d at_rest_or_sliding = _mm512_mask_blend_pd(moving, zero, not_in_cone);
     const __mmask8 cone = _mm512_cmp_pd_mask(coulomb, zero, _CMP_GT_OQ);
     const __m512d mobilisation = _mm512_mask_blend_pd(cone, at_rest_or_sliding, _mm512_div_pd(viscous, coulomb));
-    if constexpr (Limited) {
+    Lanes f;
+    if constexpr (!Relaxed) {
+      const __m512d scale = _mm512_div_pd(_mm512_min_pd(coulomb, viscous), speed);
+      const __m512d applied = _mm512_maskz_mov_pd(static_cast<__mmask8>(moving & in_contact), scale);
+      f = Lanes{_mm512_mul_pd(applied, sx), _mm512_mul_pd(applied, sy), _mm512_mul_pd(applied, sz)};
+    } else {
       const __m512d inverse_mass = _mm512_add_pd(
           _mm512_i32gather_pd(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(col.ti + c)), col.compliance, 8),
           _mm512_i32gather_pd(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(col.tj + c)), col.compliance, 8));
-      const __m512d cap = _mm512_div_pd(_mm512_mul_pd(rate_v, speed), _mm512_mul_pd(dt_v, inverse_mass));
-      viscous = _mm512_min_pd(cap, viscous);
+      const __m512d a = _mm512_mul_pd(relax_v, inverse_mass);
+      const __m512d w = _mm512_div_pd(one, _mm512_add_pd(one, a));
+      const __m512d keep = _mm512_mul_pd(a, w);
+      const __m512d qx = _mm512_loadu_pd(col.history[0] + c), qy = _mm512_loadu_pd(col.history[1] + c),
+                    qz = _mm512_loadu_pd(col.history[2] + c);
+      const __m512d qn = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(qx, n.x), _mm512_mul_pd(qy, n.y)), _mm512_mul_pd(qz, n.z));
+      const __m512d px = _mm512_sub_pd(qx, _mm512_mul_pd(qn, n.x)), py = _mm512_sub_pd(qy, _mm512_mul_pd(qn, n.y)),
+                    pz = _mm512_sub_pd(qz, _mm512_mul_pd(qn, n.z));
+      const __mmask8 first = _mm512_cmp_pd_mask(qx, zero, _CMP_EQ_OQ) & _mm512_cmp_pd_mask(qy, zero, _CMP_EQ_OQ) &
+                             _mm512_cmp_pd_mask(qz, zero, _CMP_EQ_OQ);
+      const __m512d take = _mm512_mul_pd(_mm512_mask_blend_pd(first, one_and_trend, one), _mm512_mul_pd(w, gamma_v));
+      const __m512d tx = _mm512_add_pd(_mm512_mul_pd(take, sx), px), ty = _mm512_add_pd(_mm512_mul_pd(take, sy), py),
+                    tz = _mm512_add_pd(_mm512_mul_pd(take, sz), pz);
+      const __m512d size2 =
+          _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(tx, tx), _mm512_mul_pd(ty, ty)), _mm512_mul_pd(tz, tz));
+      const __m512d cap = _mm512_div_pd(coulomb, _mm512_sqrt_pd(size2));
+      const __mmask8 over = _mm512_cmp_pd_mask(size2, _mm512_mul_pd(coulomb, coulomb), _CMP_GT_OQ);
+      const __m512d scale = _mm512_mask_blend_pd(over, one, cap);
+      f = Lanes{_mm512_maskz_mov_pd(in_contact, _mm512_mul_pd(scale, tx)),
+                _mm512_maskz_mov_pd(in_contact, _mm512_mul_pd(scale, ty)),
+                _mm512_maskz_mov_pd(in_contact, _mm512_mul_pd(scale, tz))};
+      const __m512d carry = _mm512_mul_pd(trend_v, _mm512_mul_pd(w, gamma_v));
+      if (write_history) _mm512_storeu_pd(col.history[0] + c, _mm512_maskz_mov_pd(in_contact, _mm512_sub_pd(_mm512_mul_pd(keep, f.x), _mm512_mul_pd(carry, sx))));
+      if (write_history) _mm512_storeu_pd(col.history[1] + c, _mm512_maskz_mov_pd(in_contact, _mm512_sub_pd(_mm512_mul_pd(keep, f.y), _mm512_mul_pd(carry, sy))));
+      if (write_history) _mm512_storeu_pd(col.history[2] + c, _mm512_maskz_mov_pd(in_contact, _mm512_sub_pd(_mm512_mul_pd(keep, f.z), _mm512_mul_pd(carry, sz))));
     }
-    const __m512d scale = _mm512_div_pd(_mm512_min_pd(coulomb, viscous), speed);
-    const __m512d applied = _mm512_maskz_mov_pd(static_cast<__mmask8>(moving & in_contact), scale);
     _mm512_storeu_pd(col.mobilisation + c, _mm512_maskz_mov_pd(in_contact, mobilisation));
-    // ft += applied * s, added in the column's own layout: the same sums element by element
-    // (set_ft: to 0.0, the cleared column's value, without reading it).
-    const Lanes f{_mm512_mul_pd(applied, sx), _mm512_mul_pd(applied, sy), _mm512_mul_pd(applied, sz)};
+    // ft += f, added in the column's own layout: the same sums element by element (set_ft: to
+    // 0.0, the cleared column's value, without reading it).
     double rows[24];
     simd::avx512::store_rows(rows, f);
     for (int q = 0; q < 3; ++q)
@@ -128,9 +191,9 @@ __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t slide_rows_avx5
   return k;
 }
 #else
-template <bool Limited, bool Fused>
-std::size_t slide_rows_avx512(const SlideColumns&, std::size_t, std::size_t, double, double, double, double, double, double,
-                              bool) {
+template <bool Relaxed, bool Fused>
+std::size_t slide_rows_avx512(const SlideColumns&, std::size_t, std::size_t, double, double, double, double, double,
+                              double, bool, bool) {
   return 0;  // no AVX-512 forms in this build: the block kernel takes every row
 }
 #endif
@@ -146,10 +209,11 @@ class ViscousCoulomb final : public Interaction {
                    "Wolf, J. Phys. I 6 (1996) 5");
     d.real("gamma_t").unit("N*s/m").non_negative().doc("tangential viscosity");
     d.real("mu").unit("-").non_negative().doc("Coulomb friction coefficient");
-    d.choice("viscous_update", {"limited", "explicit"})
-        .def(std::string("limited"))
-        .doc("limited: the viscous force never exceeds the force that stops the sliding within one step "
-             "(tangential mass of both spheres, shared among their frictional contacts); explicit: gamma_t |vt| "
+    d.choice("viscous_update", {"relaxed", "explicit"})
+        .def(std::string("relaxed"))
+        .doc("relaxed: the viscous force gamma_t vt taken at the sliding velocity the step leads to (implicit, "
+             "through the spheres' tangential compliance shared among their frictional contacts), stable at any "
+             "gamma_t dt / mt; steady sliding and the Coulomb limit are the printed law's; explicit: gamma_t |vt| "
              "as printed, unstable (sign flip every step, held only by the Coulomb cap) once gamma_t dt / mt > 2");
     d.choice("loop", {"auto", "overlapping", "every_row"})
         .def(std::string("auto"))
@@ -166,7 +230,7 @@ class ViscousCoulomb final : public Interaction {
   void configure(const Params& p) override {
     gamma_t_ = p.real("gamma_t");
     mu_ = p.real("mu");
-    limited_ = p.string("viscous_update") == "limited";
+    relaxed_ = p.string("viscous_update") == "relaxed";
     absorb_ = p.boolean("absorb");
     const std::string loop = p.string("loop");
     loop_ = loop == "overlapping" ? Loop::overlapping : loop == "every_row" ? Loop::every_row : Loop::automatic;
@@ -232,6 +296,10 @@ class ViscousCoulomb final : public Interaction {
                                    "Coulomb threshold is mu times the elastic + damping normal force)", type()));
     pair_slot_ = ctx.pairs.register_state("friction_mobilisation", 0.0);
     wall_slot_ = ctx.wall_contacts.register_state("friction_mobilisation", 0.0);
+    for (int a = 0; a < 3; ++a) {
+      pair_history_[a] = ctx.pairs.register_state(kHistoryColumns[a], 0.0);
+      wall_history_[a] = ctx.wall_contacts.register_state(kHistoryColumns[a], 0.0);
+    }
   }
 
   void compute(Context& ctx, ContactBatch& b) override {
@@ -239,20 +307,28 @@ class ViscousCoulomb final : public Interaction {
     // evaluation at build and the first step share step 0, so the first step reuses the count of
     // the initial evaluation (the tests' start-up transients are calibrated on it); the list of
     // overlapping rows is only used in the pass that brought it up to date, never a stale one.
-    // Without the limited update the counts serve only the list: once a recount decided against
+    // Without the relaxed update the counts serve only the list: once a recount decided against
     // it, they are taken again only when the table changes (which decides again).
     bool listed = false;
     const bool count_for_list = lists(ctx) && (list_kept_ || !pairs_.current(ctx.pairs) || !may_list_kept_);
-    if (!b.walls && counted_step_ != ctx.step && (limited_ || count_for_list)) {
+    if (!b.walls && counted_step_ != ctx.step && (relaxed_ || count_for_list)) {
       listed = count_contacts(ctx);
       counted_step_ = ctx.step;
     }
     ContactTable& t = b.table;
     auto mobilisation_column = t.state(b.walls ? wall_slot_ : pair_slot_);
+    double* __restrict history[3];
+    for (int a = 0; a < 3; ++a) history[a] = t.state(b.walls ? wall_history_[a] : pair_history_[a]).data();
     const double dt = ctx.dt;
     // The integrator says how fast a viscous force may stop a velocity without reversing it
-    // (1 for half-step Verlet: mt |vt| / dt stops it in one step; less for predicted schemes).
+    // (1 for half-step Verlet: mt |vt| / dt stops it in one step; less for predicted schemes):
+    // the relaxed update counts its steps as that much stiffer.
     const double rate_limit = ctx.integrator ? ctx.integrator->viscous_rate_limit() : 1.0;
+    const double relax = gamma_t_ * dt / rate_limit;
+    // Schemes that hand the forces predicted velocities (rate limit < 1) extrapolate already.
+    const double trend = rate_limit >= 1.0 ? 1.0 : 0.0;
+    // The set-up's force evaluation (Context::initial_forces) is not a step of the history.
+    const bool write_history = relaxed_ && !ctx.initial_forces;
     // A tight loop on raw arrays, parallel over contacts (each writes only its own row, so the
     // result does not depend on the thread count); the arithmetic is that of the law as written.
     const double* __restrict gap = t.gap.data();
@@ -266,7 +342,7 @@ class ViscousCoulomb final : public Interaction {
     double* __restrict ft = reinterpret_cast<double*>(t.ft.data());
     double* __restrict mobilisation = mobilisation_column.data();
     const double mu = mu_, gamma_t = gamma_t_, kn = spring_kn_, dashpot = dashpot_coefficient_;
-    const bool limited = limited_, walls = b.walls;
+    const bool relaxed = relaxed_, walls = b.walls;
     const bool every_contact = material_filter.empty() && !walls;
     const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
     if (every_contact) {
@@ -287,19 +363,21 @@ class ViscousCoulomb final : public Interaction {
       // fn += gap < 0 ? (-c sqrt(m)) (v . n) : 0; the rows it does not visit (not listed: out
       // of overlap) keep the 0 the kernel wrote, which is also what the two laws leave there.
       const unsigned taken = walls ? 0u : taken_;
-      auto slide_rows = [&]<bool Limited, bool Fused>(std::size_t first, std::size_t last, const std::uint32_t* list) {
+      auto slide_rows = [&]<bool Relaxed, bool Fused>(std::size_t first, std::size_t last, const std::uint32_t* list) {
         const auto& shares = list ? list_positions : t.thread_rows;
         const bool set_ft = !list && (taken & ft_column);
         const bool wide = simd::level() == simd::Level::avx512;  // normal and rel_v by simd_rows.hpp
-        const SlideColumns columns{gap, normal, rel_v, reduced_mass, compliance, ti, tj, fn_contact, ft, mobilisation};
+        const SlideColumns columns{gap,        normal, rel_v, reduced_mass, compliance,  ti,         tj,
+                                   fn_contact, ft,     mobilisation, {history[0], history[1], history[2]}};
         simd::for_shares(simd::level(), first, last, 4096, shares, [=](std::size_t b, std::size_t e) {
           constexpr std::size_t B = simd::kBlock;
-          double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B], g[B], mass[B];
+          double n[3][B], v[3][B], fn[B], inverse_mass[B], f[3][B], mob[B], g[B], mass[B], q[3][B], h[3][B];
           double in_contact[B];  // 1 or 0: a double select vectorises with the doubles
           // Consecutive rows at AVX-512: whole groups of eight in registers; the rest below.
           if (wide && !list) {
             const std::size_t done =
-                slide_rows_avx512<Limited, Fused>(columns, b, e - b, mu, gamma_t, rate_limit, dt, kn, dashpot, set_ft);
+                slide_rows_avx512<Relaxed, Fused>(columns, b, e - b, mu, gamma_t, relax, kn, dashpot, trend, set_ft,
+                                                  write_history);
             b += done;
             if (b == e) return;
           }
@@ -324,7 +402,8 @@ class ViscousCoulomb final : public Interaction {
             } else {
               fn[k] = fn_contact[c];
             }
-            inverse_mass[k] = Limited ? compliance[ti[c]] + compliance[tj[c]] : 0.0;
+            inverse_mass[k] = Relaxed ? compliance[ti[c]] + compliance[tj[c]] : 0.0;
+            for (int a = 0; a < 3; ++a) q[a][k] = Relaxed ? history[a][c] : 0.0;
             in_contact[k] = gap[c] < 0.0 ? 1.0 : 0.0;  // a listed row may have left overlap
           }
           if constexpr (Fused)
@@ -335,13 +414,17 @@ class ViscousCoulomb final : public Interaction {
               fn[k] = elastic + (g[k] < 0.0 ? fd : 0.0);
             }
           for (std::size_t k = 0; k < m; ++k) {
-            const Sliding r = slide<Limited>(n[0][k], n[1][k], n[2][k], v[0][k], v[1][k], v[2][k], fn[k],
-                                             inverse_mass[k], mu, gamma_t, rate_limit, dt);
-            mob[k] = in_contact[k] != 0.0 ? r.mobilisation : 0.0;
-            const double applied = in_contact[k] != 0.0 ? r.factor : 0.0;
-            f[0][k] = applied * r.vx;
-            f[1][k] = applied * r.vy;
-            f[2][k] = applied * r.vz;
+            const Friction r = friction_at<Relaxed>(n[0][k], n[1][k], n[2][k], v[0][k], v[1][k], v[2][k], fn[k],
+                                                    inverse_mass[k], q[0][k], q[1][k], q[2][k], mu, gamma_t, relax,
+                                                    trend);
+            const bool touching = in_contact[k] != 0.0;
+            mob[k] = touching ? r.mobilisation : 0.0;
+            f[0][k] = touching ? r.fx : 0.0;
+            f[1][k] = touching ? r.fy : 0.0;
+            f[2][k] = touching ? r.fz : 0.0;
+            h[0][k] = touching ? r.hx : 0.0;
+            h[1][k] = touching ? r.hy : 0.0;
+            h[2][k] = touching ? r.hz : 0.0;
           }
           for (std::size_t k = 0; k < m; ++k) {
             const std::size_t c = list ? list[b + k] : b + k;
@@ -350,6 +433,8 @@ class ViscousCoulomb final : public Interaction {
               for (int a = 0; a < 3; ++a) ft[3 * c + a] = 0.0 + f[a][k];
             else
               for (int a = 0; a < 3; ++a) ft[3 * c + a] += f[a][k];
+            if (Relaxed && write_history)
+              for (int a = 0; a < 3; ++a) history[a][c] = h[a][k];
             if constexpr (Fused) fn_contact[c] = fn[k];
           }
         });
@@ -362,8 +447,8 @@ class ViscousCoulomb final : public Interaction {
       if (list && (taken & ft_column)) std::fill(t.ft.begin(), t.ft.end(), Vec3::Zero());
       const std::size_t first = whole ? 0 : b.begin, last = whole ? listed_.size() : b.end;
       const bool fused = fused_ && !walls;
-      if (limited && fused) slide_rows.template operator()<true, true>(first, last, list);
-      else if (limited) slide_rows.template operator()<true, false>(first, last, list);
+      if (relaxed && fused) slide_rows.template operator()<true, true>(first, last, list);
+      else if (relaxed) slide_rows.template operator()<true, false>(first, last, list);
       else if (fused) slide_rows.template operator()<false, true>(first, last, list);
       else slide_rows.template operator()<false, false>(first, last, list);
       return;
@@ -371,31 +456,30 @@ class ViscousCoulomb final : public Interaction {
 #pragma omp parallel for schedule(static) if (end - begin > 4096)
     for (std::ptrdiff_t c = begin; c < end; ++c) {
       mobilisation[c] = 0.0;
-      if (gap[c] >= 0.0 || (!every_contact && !frictional(ctx, b, c))) continue;
+      const double q[3] = {history[0][c], history[1][c], history[2][c]};
+      if (gap[c] >= 0.0 || (!every_contact && !frictional(ctx, b, c))) {
+        if (write_history)
+          for (int a = 0; a < 3; ++a) history[a][c] = 0.0;
+        continue;
+      }
       const double* n = normal + 3 * c;
       const double* v = rel_v + 3 * c;
-      const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-      // j's surface relative to i's, tangential part
-      const double vx = v[0] - vn * n[0], vy = v[1] - vn * n[1], vz = v[2] - vn * n[2];
-      const double speed = std::sqrt(vx * vx + vy * vy + vz * vz);
-      const double coulomb = mu * std::max(0.0, fn_contact[c]);
-      double viscous = gamma_t * speed;
-      mobilisation[c] = coulomb > 0 ? viscous / coulomb : (speed > 0 ? kNotInCone : 0.0);
-      if (speed == 0.0) continue;
-      if (limited) {
-        // 1/mt summed over the frictional contacts of both spheres: no mode of the coupled sliding
-        // velocities is over-corrected in one step (a Gershgorin bound; one contact: mt |vt| / dt).
-        // Per contact alone is not enough in a packing: measured in the 8000-sphere wet packing,
-        // 84 % of the contact-steps then reverse a force above mu fn / 2, as with explicit.
-        const double inverse_mass = compliance[ti[c]] + (walls ? 0.0 : compliance[tj[c]]);
-        if (inverse_mass > 0) viscous = std::min(viscous, rate_limit * speed / (dt * inverse_mass));
-      }
+      const double inverse_mass = relaxed ? compliance[ti[c]] + (walls ? 0.0 : compliance[tj[c]]) : 0.0;
+      const Friction r = relaxed ? friction_at<true>(n[0], n[1], n[2], v[0], v[1], v[2], fn_contact[c], inverse_mass,
+                                                      q[0], q[1], q[2], mu, gamma_t, relax, trend)
+                                 : friction_at<false>(n[0], n[1], n[2], v[0], v[1], v[2], fn_contact[c], 0.0, 0.0,
+                                                       0.0, 0.0, mu, gamma_t, relax, 0.0);
+      mobilisation[c] = r.mobilisation;
       // vt is j's motion relative to i: the friction on i drags it along vt.
-      const double scale = std::min(viscous, coulomb) / speed;
       double* f = ft + 3 * c;
-      f[0] += scale * vx;
-      f[1] += scale * vy;
-      f[2] += scale * vz;
+      f[0] += r.fx;
+      f[1] += r.fy;
+      f[2] += r.fz;
+      if (write_history) {
+        history[0][c] = r.hx;
+        history[1][c] = r.hy;
+        history[2][c] = r.hz;
+      }
     }
   }
 
@@ -422,10 +506,11 @@ class ViscousCoulomb final : public Interaction {
     const std::string who = pair ? fmt::format("{:.3g} mm - {:.3g} mm pair", 2e3 * r1, 2e3 * r2)
                                  : fmt::format("{:.3g} mm sphere - fixed partner", 2e3 * r1);
     const double bound = 2.0 * mt / gamma_t_;
-    if (limited_)
+    if (relaxed_)
       out.push_back({type(),
-                     fmt::format("viscous friction 2 mt/gamma_t, {} (handled: viscous_update: limited stops the sliding "
-                                 "within a step instead of relaxing over mt/gamma_t = {:.3g} s)", who, mt / gamma_t_),
+                     fmt::format("viscous friction 2 mt/gamma_t, {} (handled: viscous_update: relaxed is implicit in the "
+                                 "sliding velocity; it resolves the relaxation over mt/gamma_t = {:.3g} s only when dt is "
+                                 "well below it)", who, mt / gamma_t_),
                      bound, false});
     else
       out.push_back({type(), fmt::format("explicit viscous friction 2 mt/gamma_t, {}", who), bound, true});
@@ -501,9 +586,9 @@ class ViscousCoulomb final : public Interaction {
       recount(ctx, may_list);
       every_sphere = true;
     } else {
-      update(ctx, list_kept_, limited_ && !every_sphere);
+      update(ctx, list_kept_, relaxed_ && !every_sphere);
     }
-    if (limited_ && every_sphere) {
+    if (relaxed_ && every_sphere) {
       shared_compliance_.resize(np);
       const int* __restrict z = z_.data();
       const std::uint8_t* __restrict flags = p.flags.data();
@@ -552,6 +637,13 @@ class ViscousCoulomb final : public Interaction {
       // and again for each row when its overlap ends.
       auto mobilisation = ctx.pairs.state(pair_slot_);
       std::fill(mobilisation.begin(), mobilisation.end(), 0.0);
+      // Rows not listed keep no history: a row that left overlap since the last step is not
+      // visited again, and must enter overlap anew as a row without a past.
+      for (int a = 0; a < 3; ++a) {
+        auto history = ctx.pairs.state(pair_history_[a]);
+        for (std::size_t c = 0; c < history.size(); ++c)
+          if (!(pairs_.in[c] & kOverlap)) history[c] = 0.0;
+      }
       compact_list();
     }
   }
@@ -652,11 +744,12 @@ class ViscousCoulomb final : public Interaction {
   }
 
   double gamma_t_ = 0, mu_ = 0;
-  bool limited_ = true;
+  bool relaxed_ = true;
   bool absorb_ = true, fused_ = false;                     // absorb: this step's decision
   unsigned taken_ = 0;  // this step's force columns taken from the kernel (take_force_columns)
   double spring_kn_ = 0, dashpot_coefficient_ = 0;        // the absorbed laws' normal_form()
   int pair_slot_ = -1, wall_slot_ = -1;
+  int pair_history_[3] = {-1, -1, -1}, wall_history_[3] = {-1, -1, -1};
   std::int64_t counted_step_ = -1;
   Overlaps pairs_, walls_;
   std::vector<int> z_;  // frictional contacts per sphere, both tables

@@ -1,6 +1,7 @@
 // friction/viscous_coulomb: a sphere sliding on a plane ends rolling at 5/7 of its speed; the
 // paper's gamma_t = 1 N s/m with dt = 1e-6 s makes a naive explicit update chatter, the default
-// limited update does not; the mobilisation column and the stack order are checked.
+// relaxed update does not; the mobilisation column and the stack order are checked. Multi-contact
+// closed forms: test_friction_printed.cpp.
 #include "harness.hpp"
 
 #include <catch2/catch.hpp>
@@ -47,7 +48,7 @@ TEST_CASE("a sphere sliding on a plane rolls without slipping at 5/7 of its init
   // friction mu m g decelerates the centre, v = v0 - mu g t, and spins the sphere up,
   // omega R = (mu m g R) R / I t = 5/2 mu g t (I = 2/5 m R^2). Sliding stops when v = omega R:
   //   t* = v0 / (7/2 mu g) = 7.28 ms, v* = v0 (1 - 2/7) = 5/7 v0 = 0.0714 m/s.
-  auto t = sliding_sphere("limited");
+  auto t = sliding_sphere("relaxed");
   auto& sim = **t;
   const double t_star = kV0 / (3.5 * kMu * kG);
   const int half = static_cast<int>(0.5 * t_star / 1e-6);
@@ -65,7 +66,7 @@ TEST_CASE("a sphere sliding on a plane rolls without slipping at 5/7 of its init
 }
 
 TEST_CASE("on a frictionless plane the sphere keeps sliding without spin", "[laws][friction]") {
-  auto t = sliding_sphere("limited", 0.0);
+  auto t = sliding_sphere("relaxed", 0.0);
   auto& sim = **t;
   for (int s = 0; s < 5000; ++s) sim.step();
   CHECK(sim.particles().velocity[0][0] == Approx(kV0).epsilon(1e-12));
@@ -105,25 +106,25 @@ Chatter measure_rolling(const std::string& update) {
 
 }  // namespace
 
-TEST_CASE("the paper's gamma_t dt / mt = 2.5 makes explicit friction chatter; the limited update does not",
+TEST_CASE("the paper's gamma_t dt / mt = 2.5 makes explicit friction chatter; the relaxed update does not",
           "[laws][friction][chatter]") {
   // For a 1 mm sphere on a plane mt = m / 3.5 = 4.0e-7 kg, so gamma_t dt / mt = 2.47 > 2: each
   // explicit step turns the sliding velocity u into (1 - 2.47) u, the force flips sign every step
   // and grows until the Coulomb cap holds it: |ft| = mu fn, alternating.
   const Chatter naive = measure_rolling("explicit");
-  const Chatter limited = measure_rolling("limited");
+  const Chatter relaxed = measure_rolling("relaxed");
   INFO("explicit: flips " << naive.flip_fraction << ", |ft|/(mu fn) " << naive.mean_saturation);
-  INFO("limited: flips " << limited.flip_fraction << ", |ft|/(mu fn) " << limited.mean_saturation);
+  INFO("relaxed: flips " << relaxed.flip_fraction << ", |ft|/(mu fn) " << relaxed.mean_saturation);
   CHECK(naive.flip_fraction > 0.9);
   CHECK(naive.mean_saturation > 0.9);
   CHECK(naive.max_mobilisation > 1.0);  // never inside the Coulomb cone: equilibrium unreachable
-  CHECK(limited.flip_fraction == 0.0);
-  CHECK(limited.mean_saturation < 1e-3);
-  CHECK(limited.max_mobilisation < 1.0);
+  CHECK(relaxed.flip_fraction == 0.0);
+  CHECK(relaxed.mean_saturation < 1e-3);
+  CHECK(relaxed.max_mobilisation < 1.0);
 }
 
 TEST_CASE("the friction time-step bound is a stability limit only for the explicit update", "[laws][friction]") {
-  for (const std::string update : {"explicit", "limited"}) {
+  for (const std::string update : {"explicit", "relaxed"}) {
     auto t = sliding_sphere(update);
     bool found = false;
     for (const auto& b : (*t)->timestep_bounds()) {

@@ -1,12 +1,13 @@
 // friction/viscous_coulomb in a packing: with the paper's gamma_t = 1 N s/m and dt = 1e-6 s the
-// explicit viscous branch chatters at most contacts; the default limited update, which shares
-// each sphere's tangential mass among its contacts, does not.
+// explicit viscous branch chatters at most contacts; the default relaxed update, implicit in the
+// sliding velocity through each sphere's tangential compliance shared among its contacts, does not.
 #include "harness.hpp"
 
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -82,26 +83,26 @@ Reversals measure(const std::string& update, const std::string& estimate = "half
 
 }  // namespace
 
-TEST_CASE("in a wet packing the explicit viscous friction chatters; the limited update does not",
+TEST_CASE("in a wet packing the explicit viscous friction chatters; the relaxed update does not",
           "[laws][friction][chatter]") {
   // gamma_t dt / mt = 1e-6 / (m/7) = 4.9 for a pair of free 1 mm spheres: explicitly, every
-  // contact over-corrects its sliding each step. The limited update caps the viscous force at
-  // |vt| / (dt (z_i w_i + z_j w_j)), w = 1/m + R^2/I, z the frictional contacts of each sphere.
+  // contact over-corrects its sliding each step. The relaxed update weighs the printed force by
+  // 1 / (1 + gamma_t dt (z_i w_i + z_j w_j)), w = 1/m + R^2/I, z the frictional contacts of each sphere.
   const Reversals naive = measure("explicit");
-  const Reversals limited = measure("limited");
+  const Reversals relaxed = measure("relaxed");
   // Measured after 3.3 ms: explicit, the sliding velocities stay at ~0.5 mm/s with the force
   // saturated and flipping (median mobilisation ~6: the paper's equilibrium criterion, every
   // contact inside the Coulomb cone, can never be met), 99.99 % of the contact-steps reverse;
-  // limited, none reverse and the sliding decays (median mobilisation 0.05).
+  // relaxed, none reverse and the sliding decays.
   INFO("explicit: reversing " << naive.fraction << ", median mobilisation " << naive.median_mobilisation);
-  INFO("limited: reversing " << limited.fraction << ", median mobilisation " << limited.median_mobilisation);
+  INFO("relaxed: reversing " << relaxed.fraction << ", median mobilisation " << relaxed.median_mobilisation);
   CHECK(naive.fraction > 0.9);
   CHECK(naive.median_mobilisation > 2);
-  CHECK(limited.fraction < 1e-3);
-  CHECK(limited.median_mobilisation < 0.5);
+  CHECK(relaxed.fraction < 1e-3);
+  CHECK(relaxed.median_mobilisation < 0.5);
   // The same with the integrator's predicted velocity estimate.
-  const Reversals predicted = measure("limited", "predicted");
-  INFO("limited, predicted: reversing " << predicted.fraction << ", median mobilisation " << predicted.median_mobilisation);
+  const Reversals predicted = measure("relaxed", "predicted");
+  INFO("relaxed, predicted: reversing " << predicted.fraction << ", median mobilisation " << predicted.median_mobilisation);
   CHECK(predicted.fraction < 1e-3);
   CHECK(predicted.median_mobilisation < 0.5);
 }
@@ -135,13 +136,28 @@ run: {{steps: 1}}
 }
 
 struct CountCheck {
-  std::size_t rows = 0, capped = 0, wrong_force = 0, wrong_mobilisation = 0;
+  std::size_t rows = 0, capped = 0, wrong_force = 0, wrong_mobilisation = 0, wrong_history = 0;
 };
 
-// The law of docs/laws.md evaluated from the tables' columns, with each sphere's frictional
-// contacts z counted here from the gaps of this step (both tables): what the plugin's counts,
-// kept from step to step, must give.
-void check_against_recount(Simulation& sim, CountCheck& out) {
+// Each table's friction_history_x/y/z columns, as a step starts.
+using Histories = std::array<std::array<std::vector<double>, 3>, 2>;
+Histories histories(Simulation& sim) {
+  Histories h;
+  const ContactTable* tables[2] = {&sim.pairs(), &sim.wall_contacts()};
+  for (int k = 0; k < 2; ++k)
+    for (int a = 0; a < 3; ++a) {
+      const int slot = tables[k]->find_state(std::string("friction_history_") + "xyz"[a]);
+      REQUIRE(slot >= 0);
+      const auto column = std::as_const(*tables[k]).state(slot);
+      h[k][a].assign(column.begin(), column.end());
+    }
+  return h;
+}
+
+// The relaxed law of docs/laws.md evaluated from the tables' columns and the history the step
+// started from, with each sphere's frictional contacts z counted here from the gaps of this step
+// (both tables): what the plugin's counts, kept from step to step, must give.
+void check_against_recount(Simulation& sim, const Histories& before, CountCheck& out) {
   const auto& p = sim.particles();
   const double gamma_t = 1.0, mu = 0.4, dt = 1e-6;
   std::vector<int> z(p.size(), 0);
@@ -154,11 +170,14 @@ void check_against_recount(Simulation& sim, CountCheck& out) {
   auto compliance = [&](Index i) {
     return p.is_fixed(i) ? 0.0 : z[i] * (1.0 / p.mass[i] + p.radius[i] * p.radius[i] / p.inertia[i]);
   };
-  for (ContactTable* t : {&sim.pairs(), &sim.wall_contacts()}) {
-    const auto mobilisation = t->state(t->find_state("friction_mobilisation"));
+  const Histories after = histories(sim);
+  ContactTable* tables[2] = {&sim.pairs(), &sim.wall_contacts()};
+  for (int k = 0; k < 2; ++k) {
+    ContactTable* t = tables[k];
+    const auto mobilisation = std::as_const(*t).state(t->find_state("friction_mobilisation"));
     for (std::size_t c = 0; c < t->size(); ++c) {
       ++out.rows;
-      Vec3 expected = Vec3::Zero();
+      Vec3 expected = Vec3::Zero(), history = Vec3::Zero();
       double mob = 0;
       if (t->gap[c] < 0) {
         const Vec3 n = t->normal[c], v = t->relative_velocity[c];
@@ -166,21 +185,29 @@ void check_against_recount(Simulation& sim, CountCheck& out) {
         const double speed = vt.norm();
         const double coulomb = mu * std::max(0.0, t->fn_contact[c]);
         const double viscous = gamma_t * speed;
-        const double inverse_mass = compliance(t->i[c]) + (t->walls() ? 0.0 : compliance(t->j[c]));
-        const double capped = std::min(viscous, speed / (dt * inverse_mass));
         mob = coulomb > 0 ? viscous / coulomb : (speed > 0 ? 1e30 : 0.0);
-        if (speed > 0) expected = std::min(capped, coulomb) / speed * vt;
-        if (capped < viscous && capped < coulomb) ++out.capped;  // z decides this row's force
+        const double a = gamma_t * dt * (compliance(t->i[c]) + (t->walls() ? 0.0 : compliance(t->j[c])));
+        const double w = 1 / (1 + a);
+        const Vec3 q(before[k][0][c], before[k][1][c], before[k][2][c]);
+        const Vec3 carried = q - q.dot(n) * n;
+        const double take = (q == Vec3::Zero() ? 1.0 : 2.0) * w * gamma_t;
+        expected = take * vt + carried;
+        if (expected.norm() > coulomb) expected *= coulomb / expected.norm();
+        history = a * w * expected - w * gamma_t * vt;
+        if (a > 1) ++out.capped;  // z decides this row's force
       }
-      if ((t->ft[c] - expected).norm() > 1e-12 * expected.norm()) ++out.wrong_force;
+      const double scale = expected.norm() + 1e-30;
+      if ((t->ft[c] - expected).norm() > 1e-9 * scale) ++out.wrong_force;
       if (std::abs(mobilisation[c] - mob) > 1e-12 * std::abs(mob)) ++out.wrong_mobilisation;
+      const Vec3 got(after[k][0][c], after[k][1][c], after[k][2][c]);
+      if ((got - history).norm() > 1e-9 * (history.norm() + scale)) ++out.wrong_history;
     }
   }
 }
 
 }  // namespace
 
-TEST_CASE("the limited friction's contact counts, kept from step to step, agree with a recount at every step",
+TEST_CASE("the relaxed friction's contact counts, kept from step to step, agree with a recount at every step",
           "[laws][friction][counts]") {
   // One thread: the friction loop runs over a kept list of the rows in overlap (rows that left
   // it stay listed until compacted); two threads on a table of more than 4096 rows: every row,
@@ -204,10 +231,15 @@ TEST_CASE("the limited friction's contact counts, kept from step to step, agree 
           sim.particles().angular_velocity[k].setZero();
         }
       if (s == 3850) sim.particles().flags[50] &= static_cast<std::uint8_t>(~kFixed);
+      const bool checked = s % 4 == 0;
+      const Histories before = checked ? histories(sim) : Histories{};
+      const std::uint64_t generation = sim.pairs().generation(), wall_generation = sim.wall_contacts().generation();
       sim.step();
       made += sim.pairs().made.size();
       broken += sim.pairs().broken.size();
-      if (s % 4 == 0) check_against_recount(sim, check);
+      // A step that rebuilt a table moved its rows: the history it started from is elsewhere.
+      if (checked && sim.pairs().generation() == generation && sim.wall_contacts().generation() == wall_generation)
+        check_against_recount(sim, before, check);
     }
     INFO(count << " spheres, " << threads << " threads: " << check.rows << " rows checked, " << check.capped
                << " with the force capped by the counts, " << made << " contacts made, " << broken << " broken, "
@@ -219,6 +251,7 @@ TEST_CASE("the limited friction's contact counts, kept from step to step, agree 
     if (threads == 2) CHECK(sim.pairs().size() > 4096);
     CHECK(check.wrong_force == 0);
     CHECK(check.wrong_mobilisation == 0);
+    CHECK(check.wrong_history == 0);
   }
 }
 
@@ -255,7 +288,7 @@ TEST_CASE("friction/viscous_coulomb computing the elastic and damping laws in it
       {"squeezed gas, explicit viscous update", squeezed_gas(500, 0.016), 1, 2,
        {"interactions.2.viscous_update=explicit"}},
       // a capillary law between the damping and the friction, bridges across gaps
-      {"bridged cluster", lattice_scene("limited", "half_step"), 1, 3, {}},
+      {"bridged cluster", lattice_scene("relaxed", "half_step"), 1, 3, {}},
   };
   for (const auto& k : cases) {
     INFO(k.label);
@@ -382,11 +415,11 @@ TEST_CASE("force columns that a law sets whole, or that no law writes, hold the 
       // -0.0 into 0.0 and hide a sign slip)
       {"squeezed gas, no dashpot", without_dashpot(squeezed_gas(500, 0.016)), 1, {"interactions.1.loop=every_row"}, 0u},
       // the capillary law sets fn_cohesion on every row in its block loop
-      {"bridged cluster", lattice_scene("limited", "half_step"), 1, {"interactions.3.loop=every_row"}, 0u},
+      {"bridged cluster", lattice_scene("relaxed", "half_step"), 1, {"interactions.3.loop=every_row"}, 0u},
       // bridges made at contact in a gas: most rows hold none (the capillary law sets their +0.0)
       {"bridged squeezed gas", with_bridges(squeezed_gas(500, 0.016)), 1, {"interactions.3.loop=every_row"}, 0u},
       // without its cached shapes it adds to the bridged rows only: the kernel clears fn_cohesion
-      {"bridged cluster, shapes not cached", lattice_scene("limited", "half_step"), 1,
+      {"bridged cluster, shapes not cached", lattice_scene("relaxed", "half_step"), 1,
        {"interactions.3.loop=every_row", "interactions.2.cache_shape=false"}, C::fn_cohesion_column},
   };
   for (const auto& k : cases) {

@@ -138,7 +138,7 @@ TEST_CASE("a wet periodic packing evolves bit for bit the same with 1, 2 and 3 t
 // scatter's register kernels and the capillary loop's) compiled for AVX2 and AVX-512 must give
 // the baseline build's numbers: no FMA contraction, no reassociation, exactly rounded vector
 // square roots and divisions. Both friction paths: the listed overlapping rows (one thread,
-// limited) and every row (explicit update).
+// relaxed) and every row (explicit update).
 TEST_CASE("the wet packing evolves bit for bit the same at every vector level", "[threads][determinism][simd]") {
   constexpr int kSteps = 30;
   LevelGuard guard;
@@ -167,7 +167,7 @@ TEST_CASE("the wet packing evolves bit for bit the same at every vector level", 
 // One thread: the friction pass over the list of the rows in overlap and over every row (its
 // `loop`, chosen by the share of rows in overlap unless given; at AVX-512 every row goes through
 // the register kernel) give the same forces and the same mobilisation column, row by row, with
-// the limited and the explicit viscous update, computing the spring and dashpot itself or not
+// the relaxed and the explicit viscous update, computing the spring and dashpot itself or not
 // (absorb). This packing has half of its rows in overlap.
 TEST_CASE("the friction pass over the rows in overlap and over every row give the same numbers", "[threads][determinism]") {
   constexpr int kSteps = 30;

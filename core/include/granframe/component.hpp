@@ -115,6 +115,9 @@ struct Context {
   // The scene's integrator: laws that limit themselves to what the scheme can integrate
   // (viscous friction) ask it how (Integrator::viscous_rate_limit).
   const class Integrator* integrator = nullptr;
+  // True during the force evaluation at set-up, which gives the first step the forces of the
+  // initial state: a law that keeps a history across steps (friction's relaxed update) leaves it.
+  bool initial_forces = false;
 
   int material_index(const std::string& name) const {
     for (std::size_t m = 0; m < materials.size(); ++m)
