@@ -32,8 +32,13 @@ if(Python3_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/gen_reference.py
             --granframe $<TARGET_FILE:granframe> --check)
   set_tests_properties(reference_docs_are_up_to_date PROPERTIES LABELS docs)
+  # tools/reproduce's table rules, without a run: rows by construction or derived are not counted,
+  # "close" is 1.5 times the agreement band, the header names the commit (a throw-away git repo).
+  add_test(NAME reproduction_table_rules
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/test_reproduce_table.py)
+  set_tests_properties(reproduction_table_rules PROPERTIES LABELS tools)
 else()
-  message(WARNING "no python3: the install and reference-docs tests are not registered")
+  message(WARNING "no python3: the install, reference-docs and reproduction-table tests are not registered")
 endif()
 
 # ParaView opens results.xdmf and renders a PNG (skipped, exit 77, without pvpython: see
