@@ -1,9 +1,11 @@
 // liquid/homogeneous: the water of a gravimetric content spread in equal bridges over every pair
 // within the debonding gap (a fixed point, since the gap depends on the volume), then moved by
-// rupture and contact events so that bridges + films stay equal to the total (docs/laws.md).
+// rupture and contact events so that bridges + films stay equal to the total, which it checks
+// (docs/laws.md).
 #include "liquid.hpp"
 
 #include <granframe/neighbour.hpp>
+#include <granframe/simd.hpp>
 
 #include <fmt/format.h>
 
@@ -31,7 +33,8 @@ void Homogeneous::declare(Declaration& d) {
   d.summary("Homogeneous liquid: total water Vw = w sum(m_s)/rho_w spread in equal bridges over every pair whose "
             "gap is within the debonding gap of that volume (fixed point Vb = Vw / Nb(delta_max(Vb))); on "
             "rupture the bridge's liquid goes to its two spheres and on to their other bridges, or stays on a "
-            "sphere as a film; a new contact forms a bridge from the films of its spheres.")
+            "sphere as a film; a new contact forms a bridge from the films of its spheres; bridges + films = Vw is "
+            "checked.")
       .reference("Richefeu, Radjai, El Youssoufi, Eur. Phys. J. E 21 (2006) 359, sec. 2; Richefeu, El Youssoufi, "
                  "Radjai, Phys. Rev. E 73 (2006) 051304");
   d.real("water_content").unit("-").optional().non_negative().doc(
@@ -44,6 +47,12 @@ void Homogeneous::declare(Declaration& d) {
       .def(std::string("start"))
       .doc("start: the water is distributed once, on the packing as built, before the first step; action: only "
            "when a stage runs liquid.distribute (dry preparation first)");
+  d.integer("check_every")
+      .unit("steps")
+      .min(1)
+      .def(std::int64_t(1))
+      .doc("steps between checks that bridges + films = Vw to 1e-10 Vw (the run stops with a diagnosis, exit "
+           "status 3, otherwise)");
   d.choice("rupture_split", {"radius", "equal"})
       .def(std::string("radius"))
       .doc("how a ruptured bridge's liquid is split between its two spheres: in proportion to their radii "
@@ -71,6 +80,7 @@ void Homogeneous::configure(const Params& p) {
   split_ = split == "equal" ? Split::equal : Split::radius;
   const std::string& spread = p.string("rupture_spread");
   spread_ = spread == "partner_radius" ? Spread::partner_radius : spread == "volume" ? Spread::volume : Spread::equal;
+  check_every_ = p.integer("check_every");
 }
 
 void Homogeneous::setup(Context& ctx) {
@@ -109,20 +119,14 @@ void Homogeneous::setup(Context& ctx) {
   if (distribute_at_start_ && !particles_carry_liquid) distribute(ctx);
 }
 
-PhaseMask Homogeneous::phases() const {
-  PhaseMask m = phase_bit(Phase::contact_events);
-#ifndef NDEBUG
-  m |= phase_bit(Phase::post_step);  // debug builds check the budget every step
-#endif
-  return m;
-}
+PhaseMask Homogeneous::phases() const { return phase_bit(Phase::contact_events) | phase_bit(Phase::post_step); }
 
 void Homogeneous::run(Phase phase, Context& ctx) {
   if (!distributed_) return;
   if (phase == Phase::contact_events) {
     rupture_bridges(ctx);
     form_bridges(ctx);
-  } else if (phase == Phase::post_step) {
+  } else if (phase == Phase::post_step && (ctx.step + 1) % check_every_ == 0) {  // after steps N, 2N, ...
     check_budget(ctx);
   }
 }
@@ -412,12 +416,79 @@ void Homogeneous::form_bridges(Context& ctx) {
   }
 }
 
-void Homogeneous::check_budget(const Context& ctx) const {
-  const Budget b = measure(ctx);
-  if (std::abs(b.total() - total_water_) > 1e-10 * std::max(total_water_, 1e-300))
-    throw std::logic_error(fmt::format("{}: liquid not conserved at step {}: bridges {:.17g} + films {:.17g} = {:.17g} "
-                                       "m^3, distributed {:.17g} m^3",
-                                       type(), ctx.step, b.bridges, b.films, b.total(), total_water_));
+namespace {
+
+// The sum of a column to within ~140 ulps of the sum whatever its length (the values are >= 0):
+// eight running sums over blocks of 1024 (128 terms each), the blocks' sums added with
+// Neumaier's compensation. A plain running sum over 10^6 bridges could drift by 10^6 ulps.
+double column_sum(std::span<const double> x) {
+  double result = 0;
+  simd::run(simd::level(), [&] {
+    constexpr std::size_t kLanes = 8, kRows = 1024;
+    const double* __restrict v = x.data();
+    const std::size_t n = x.size();
+    double sum = 0, compensation = 0;
+    for (std::size_t b = 0; b < n; b += kRows) {
+      const std::size_t e = std::min(n, b + kRows);
+      double lane[kLanes] = {};
+      std::size_t c = b;
+      for (; c + kLanes <= e; c += kLanes)
+        for (std::size_t l = 0; l < kLanes; ++l) lane[l] += v[c + l];
+      for (; c < e; ++c) lane[0] += v[c];
+      const double block = ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+      const double t = sum + block;
+      compensation += std::abs(sum) >= std::abs(block) ? (sum - t) + block : (block - t) + sum;
+      sum = t;
+    }
+    result = sum + compensation;
+  });
+  return result;
+}
+
+}  // namespace
+
+void Homogeneous::check_budget(const Context& ctx) {
+  // The bridges are summed again only if someone took their column for writing or the rows
+  // changed since the last check (ContactTable::state_version, generation): otherwise their sum
+  // is the one checked then, and most steps skip the pass over every row (its cost:
+  // docs/performance.md, the liquid's check). The films have no version: summed every time.
+  const ContactTable& t = ctx.pairs;
+  const bool bridges_unchanged = checked_step_ >= 0 && checked_generation_ == t.generation() &&
+                                 checked_version_ == t.state_version(volume_slot_);
+  const double bridges = bridges_unchanged ? checked_bridges_ : column_sum(t.state(volume_slot_));
+  const double films = column_sum(std::as_const(ctx.particles).field(film_slot_).first(ctx.particles.owned()));
+  const double total = bridges + films, error = total - total_water_;
+  const std::int64_t step = ctx.step + 1;  // the step ending now, numbered as the guards number it
+  // Tolerance 1e-10 Vw: round-off stays far below it (docs/laws.md), and one lost bridge of a
+  // million-sphere packing is 2e-7 Vw. Written so that a NaN fails.
+  if (std::abs(error) <= 1e-10 * total_water_ || (total_water_ == 0 && total == 0)) {
+    checked_step_ = step;
+    checked_generation_ = t.generation();
+    checked_version_ = t.state_version(volume_slot_);
+    checked_bridges_ = bridges;
+    checked_ruptures_ = ruptures_;
+    checked_formations_ = formations_;
+    return;
+  }
+  const auto volume = std::as_const(ctx.pairs).state(volume_slot_);
+  const auto film = std::as_const(ctx.particles).field(film_slot_);
+  std::size_t bad_volumes = 0, bad_films = 0;
+  for (double v : volume) bad_volumes += !(v >= 0 && v <= std::numeric_limits<double>::max());
+  for (double f : film.first(ctx.particles.owned())) bad_films += !(f >= 0 && f <= std::numeric_limits<double>::max());
+  throw NumericalError(
+      fmt::format("{}: liquid not conserved at step {}: bridges + films = {:.17g} m^3, distributed {:.17g} m^3 "
+                  "(relative error {:.3g}, tolerance 1e-10)",
+                  type(), step, total, total_water_, total_water_ > 0 ? error / total_water_ : error),
+      fmt::format("step {} (t = {:g} s): {}: bridges {:.17g} m^3 + films {:.17g} m^3 = {:.17g} m^3 against the "
+                  "{:.17g} m^3 distributed: {:+.3g} m^3; {} bridge volumes and {} films negative or not finite; "
+                  "{}; {} ruptures and {} formations since.\nlikely cause: something other than the liquid wrote the "
+                  "contact column bridge_volume or the particle field film_volume (a plugin, or a checkpoint or "
+                  "snapshot whose liquid does not match the component's saved total); otherwise a bookkeeping "
+                  "error of the liquid: please report it with the scene",
+                  step, ctx.time + ctx.dt, type(), bridges, films, total, total_water_, error, bad_volumes, bad_films,
+                  checked_step_ >= 0 ? fmt::format("the last check passed at step {}", checked_step_)
+                                     : std::string("no check passed before"),
+                  ruptures_ - checked_ruptures_, formations_ - checked_formations_));
 }
 
 void Homogeneous::series(Context& ctx, SeriesSink& sink) {

@@ -40,7 +40,7 @@ class Homogeneous final : public Component {
   void distribute(Context& ctx);
   void rupture_bridges(Context& ctx);
   void form_bridges(Context& ctx);
-  void check_budget(const Context& ctx) const;
+  void check_budget(const Context& ctx);
   // The bridge law acting between two materials (first in the stack), nullptr if none.
   const Interaction* law_for(int material_i, int material_j) const;
   // The smallest volume whose rupture gap reaches `gap` under `law` (0 for gap <= 0).
@@ -54,11 +54,17 @@ class Homogeneous final : public Component {
   bool distribute_at_start_ = true;
   Split split_ = Split::radius;
   Spread spread_ = Spread::equal;
+  std::int64_t check_every_ = 1;
 
   // state
   double total_water_ = 0;  // m^3: bridges + films, conserved between distributions
   bool distributed_ = false;
   std::int64_t ruptures_ = 0, formations_ = 0;
+  // The last conservation check that passed: its step, the pair table's generation and the
+  // volume column's version then, its sum of the bridges, and the counters (for the diagnosis).
+  std::int64_t checked_step_ = -1, checked_ruptures_ = 0, checked_formations_ = 0;
+  std::uint64_t checked_generation_ = 0, checked_version_ = 0;
+  double checked_bridges_ = 0;
   int volume_slot_ = -1, film_slot_ = -1;
   std::vector<const Interaction*> bridge_laws_;  // [material_i * n + material_j]
   int n_materials_ = 0;

@@ -197,7 +197,7 @@ run: {steps: 1}
 namespace {
 // Two spheres bridged by a 1e-12 m^3 bridge (`particles`: the scene's particle list), the
 // richefeu law with its shapes cached or recomputed every step.
-std::string bridged_pair(const std::string& particles, bool cache) {
+std::string bridged_pair(const std::string& particles, bool cache, const std::string& liquid_options = "") {
   return fmt::format(R"(
 granframe: 1
 materials: {{glass: {{density: 2700}}}}
@@ -206,9 +206,9 @@ particles:
 interactions:
   - {{type: elastic/linear, kn: 1000}}
   - {{type: capillary/richefeu, kappa: 0.4, cache_shape: {}}}
-liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12}}
+liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12{}}}
 run: {{steps: 1}}
-)", particles, cache ? "true" : "false");
+)", particles, cache ? "true" : "false", liquid_options);
 }
 }  // namespace
 
@@ -232,9 +232,11 @@ TEST_CASE("a bridge volume written between steps reaches the cached shapes and t
   // column for writing (ContactTable::state_version): a volume written through state() between
   // two steps must reach the force at the next step, as with the shapes recomputed every step.
   auto run = [](bool cache) {
+    // The volume is written behind the liquid's back, so the liquid's conservation check would
+    // stop the run: it is set to come after the run's 600 steps.
     auto t = testing::make_sim(bridged_pair("  - add: {position: [0, 0, 0], radius: 0.0005}\n"
                                             "  - add: {position: [0.00105, 0, 0], radius: 0.0005}\n",
-                                            cache));
+                                            cache, ", check_every: 1000"));
     auto& sim = **t;
     auto* law = dynamic_cast<Interaction*>(sim.component("capillary/richefeu"));
     std::vector<double> f, range;

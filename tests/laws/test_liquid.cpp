@@ -1,6 +1,7 @@
 // liquid/homogeneous: the initial distribution solves its fixed point (checked by brute force
 // over all pairs), a ruptured bridge's liquid goes where the options say, a new contact forms a
-// bridge from films only, and distribute_at: action keeps a dry stage dry.
+// bridge from films only, distribute_at: action keeps a dry stage dry, and the conservation
+// check stops a run whose liquid no longer adds up.
 #include "harness.hpp"
 
 #include <catch2/catch.hpp>
@@ -294,4 +295,73 @@ run: {steps: 1}
   CHECK(s.at("liquid_ruptures") == 1);
   CHECK(films(sim)[0] == Approx(1e-12 * 0.4).epsilon(1e-14));
   CHECK(films(sim)[1] == Approx(1e-12 * 0.6).epsilon(1e-14));
+}
+
+namespace {
+
+// Two touching 1 mm spheres sharing all the water (w = 0.01) in one bridge, written to `dir`.
+std::unique_ptr<testing::TestSim> wet_pair(const std::filesystem::path& dir, const std::string& options = "") {
+  RunOptions o;
+  o.output_dir = dir.string();
+  return testing::make_sim(fmt::format(R"(
+granframe: 1
+materials: {{glass: {{density: 2700}}}}
+particles:
+  - add: {{position: [0, 0, 0], radius: 0.0005}}
+  - add: {{position: [0.001, 0, 0], radius: 0.0005}}
+integrator: {{type: velocity_verlet, dt: 1.0e-6}}
+interactions:
+  - {{type: elastic/linear, kn: 1000}}
+  - {{type: capillary/richefeu, kappa: 0.4}}
+liquid: {{type: liquid/homogeneous, water_content: 0.01{options}}}
+run: {{steps: 20}}
+)", fmt::arg("options", options)), {}, o);
+}
+
+}  // namespace
+
+TEST_CASE("the conservation check stops a run whose liquid no longer adds up, in every build", "[laws][liquid][guards]") {
+  // The violation is injected as a foreign write to the film field (what a plugin writing the
+  // shared field, or a mismatched checkpoint, would do); tolerance 1e-10 of the water.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "granframe_liquid_check";
+  std::filesystem::remove_all(dir);
+  auto inject = [](Simulation& sim, double fraction) {
+    films(sim)[0] += fraction * liquid_series(sim).at("liquid_total");
+  };
+  SECTION("1e-9 of the water: exit status 3, the diagnosis in /diagnostics") {
+    {
+      auto t = wet_pair(dir);
+      inject(**t, 1e-9);
+      CHECK((*t)->run() == kExitUnstable);
+    }
+    auto f = h5::File::open((dir / "results.h5").string(), false);
+    auto root = f.root();
+    const std::string reason = root.open_group("diagnostics").attr_string("reason");
+    const std::string report = root.open_group("diagnostics").read_string("report");
+    INFO(reason);
+    CHECK(reason.find("liquid not conserved at step 1") != std::string::npos);
+    CHECK(reason.find("relative error 1e-09") != std::string::npos);
+    CHECK(report.find("no check passed before") != std::string::npos);
+    CHECK(report.find("likely cause: something other than the liquid wrote") != std::string::npos);
+  }
+  SECTION("1e-12 of the water is round-off: the run ends normally") {
+    auto t = wet_pair(dir);
+    inject(**t, 1e-12);
+    CHECK((*t)->run() == kExitOk);
+  }
+  SECTION("check_every: 5 finds it at the next multiple of 5 and names the last good check") {
+    auto t = wet_pair(dir, ", check_every: 5");
+    auto& sim = **t;
+    for (int s = 0; s < 7; ++s) REQUIRE_NOTHROW(sim.step());
+    inject(sim, 1e-9);
+    for (int s = 7; s < 9; ++s) REQUIRE_NOTHROW(sim.step());
+    try {
+      sim.step();
+      FAIL("the check did not fire at step 10");
+    } catch (const NumericalError& e) {
+      CHECK(std::string(e.what()).find("at step 10") != std::string::npos);
+      CHECK(e.diagnosis.find("the last check passed at step 5") != std::string::npos);
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
