@@ -33,8 +33,8 @@ void Homogeneous::declare(Declaration& d) {
   d.summary("Homogeneous liquid: total water Vw = w sum(m_s)/rho_w spread in equal bridges over every pair whose "
             "gap is within the debonding gap of that volume (fixed point Vb = Vw / Nb(delta_max(Vb))); on "
             "rupture the bridge's liquid goes to its two spheres and on to their other bridges, or stays on a "
-            "sphere as a film; a new contact forms a bridge from the films of its spheres; bridges + films = Vw is "
-            "checked.")
+            "sphere as a film; a new contact between spheres holding liquid forms a bridge from their films and, "
+            "where those are short, their other bridges; bridges + films = Vw is checked.")
       .reference("Richefeu, Radjai, El Youssoufi, Eur. Phys. J. E 21 (2006) 359, sec. 2; Richefeu, El Youssoufi, "
                  "Radjai, Phys. Rev. E 73 (2006) 051304");
   d.real("water_content").unit("-").optional().non_negative().doc(
@@ -47,6 +47,12 @@ void Homogeneous::declare(Declaration& d) {
       .def(std::string("start"))
       .doc("start: the water is distributed once, on the packing as built, before the first step; action: only "
            "when a stage runs liquid.distribute (dry preparation first)");
+  d.choice("new_bridge_source", {"films_and_bridges", "films"})
+      .def(std::string("films_and_bridges"))
+      .doc("where a new contact's bridge takes its liquid: films_and_bridges: each sphere gives it what it would "
+           "give each of its bridges with its liquid spread equally over them and the new one, from its film "
+           "first, then from its other bridges in proportion to its part of each (every contact of spheres "
+           "holding liquid is wet); films: the spheres' whole films only (none: the contact stays dry)");
   d.integer("check_every")
       .unit("steps")
       .min(1)
@@ -80,6 +86,7 @@ void Homogeneous::configure(const Params& p) {
   split_ = split == "equal" ? Split::equal : Split::radius;
   const std::string& spread = p.string("rupture_spread");
   spread_ = spread == "partner_radius" ? Spread::partner_radius : spread == "volume" ? Spread::volume : Spread::equal;
+  source_ = p.string("new_bridge_source") == "films" ? Source::films : Source::films_and_bridges;
   check_every_ = p.integer("check_every");
 }
 
@@ -114,6 +121,10 @@ void Homogeneous::setup(Context& ctx) {
   pending_.assign(p.size(), 0.0);
   weight_.assign(p.size(), 0.0);
   new_contacts_.assign(p.size(), 0);
+  bridge_count_.assign(p.size(), 0);
+  held_.assign(p.size(), 0.0);
+  give_.assign(p.size(), 0.0);
+  draw_.assign(p.size(), 0.0);
   receives_.assign(p.size(), 0);
   touched_.reserve(p.size());
   if (distribute_at_start_ && !particles_carry_liquid) distribute(ctx);
@@ -337,25 +348,9 @@ void Homogeneous::rupture_bridges(Context& ctx) {
     }
     return 1.0;
   };
-  // Only the rows naming a receiving sphere can change: listed first by one branch-free pass
-  // over the indices (a rupture touches two spheres; the two passes below ran over every row,
-  // 160 us a rupture in the wet 8000-sphere packing). The rows left out would add nothing, so
-  // the sums are the same numbers as over the whole table.
-  const std::size_t m = t.size();
-  if (receives_.size() != pending_.size()) receives_.assign(pending_.size(), 0);
-  for (Index i : touched_) receives_[i] = 1;
-  spread_rows_.resize(m);
-  std::size_t n_rows = 0;
-  {
-    const Index* __restrict ti = t.i.data();
-    const Index* __restrict tj = t.j.data();
-    const std::uint8_t* __restrict receives = receives_.data();
-    std::uint32_t* __restrict rows = spread_rows_.data();
-    for (std::size_t c = 0; c < m; ++c) {
-      rows[n_rows] = static_cast<std::uint32_t>(c);
-      n_rows += receives[ti[c]] | receives[tj[c]];
-    }
-  }
+  // Only the rows naming a receiving sphere can change (rows_naming_touched): the rows left out
+  // would add nothing, so the sums are the same numbers as over the whole table.
+  const std::size_t n_rows = rows_naming_touched(t);
   for (std::size_t k = 0; k < n_rows; ++k) {
     const std::size_t c = spread_rows_[k];
     if (!(volume[c] > 0)) continue;
@@ -372,7 +367,6 @@ void Homogeneous::rupture_bridges(Context& ctx) {
     if (pending_[j] > 0 && weight_[j] > 0) add += pending_[j] * weight_of(c, i) / weight_[j];
     volume[c] += add;
   }
-  for (Index i : touched_) receives_[i] = 0;
   for (Index i : touched_) {
     if (!(weight_[i] > 0)) film[i] += pending_[i];
     pending_[i] = 0.0;
@@ -380,40 +374,133 @@ void Homogeneous::rupture_bridges(Context& ctx) {
   }
 }
 
+std::size_t Homogeneous::rows_naming_touched(const ContactTable& t) {
+  // One branch-free pass over the indices: an event touches a few spheres, and two passes over
+  // every row per event were the liquid's largest cost (docs/performance.md).
+  const std::size_t m = t.size();
+  if (receives_.size() != pending_.size()) receives_.assign(pending_.size(), 0);
+  for (Index i : touched_) receives_[i] = 1;
+  spread_rows_.resize(m);
+  std::size_t n_rows = 0;
+  {
+    const Index* __restrict ti = t.i.data();
+    const Index* __restrict tj = t.j.data();
+    const std::uint8_t* __restrict receives = receives_.data();
+    std::uint32_t* __restrict rows = spread_rows_.data();
+    for (std::size_t c = 0; c < m; ++c) {
+      rows[n_rows] = static_cast<std::uint32_t>(c);
+      n_rows += receives[ti[c]] | receives[tj[c]];
+    }
+  }
+  for (Index i : touched_) receives_[i] = 0;
+  return n_rows;
+}
+
 void Homogeneous::form_bridges(Context& ctx) {
   ContactTable& t = ctx.pairs;
   if (t.made.empty()) return;
-  // Read-only until a bridge forms (most contacts made in a wet packing already hold one): the
-  // column is taken for writing only then (ContactTable::state_version).
+  // A contact made this step with no bridge yet, touching, between wettable materials. Read
+  // through a const table: the column is taken for writing only when a bridge forms
+  // (ContactTable::state_version).
   const auto volume = std::as_const(t).state(volume_slot_);
-  auto film = ctx.particles.field(film_slot_);
   const auto& material = ctx.particles.material;
-  // A contact made this step with no bridge yet, touching, between wettable materials, where
-  // at least one sphere carries a film, takes the whole films of both spheres (a sphere with
-  // several such contacts this step splits its film equally among them).
-  auto eligible = [&](std::size_t c) {
-    const Index i = t.i[c], j = t.j[c];
-    return volume[c] == 0.0 && t.gap[c] <= 0.0 && (film[i] > 0 || film[j] > 0) && law_for(material[i], material[j]);
+  auto wants_bridge = [&](std::size_t c) {
+    return volume[c] == 0.0 && t.gap[c] <= 0.0 && law_for(material[t.i[c]], material[t.j[c]]) != nullptr;
   };
+  new_rows_.clear();
+  for (std::size_t c : t.made)
+    if (wants_bridge(c)) new_rows_.push_back(c);
+  // A dry sphere that takes liquid from a new contact wets its other contacts too, which form in
+  // the next round, until no dry sphere is wetted: a contact of a sphere holding liquid is wet.
+  while (!new_rows_.empty()) {
+    formations_ += static_cast<std::int64_t>(form_on(ctx, new_rows_));
+    new_rows_.clear();
+    if (wetted_.empty() || source_ == Source::films) break;
+    touched_.assign(wetted_.begin(), wetted_.end());
+    const std::size_t n_rows = rows_naming_touched(t);
+    for (std::size_t k = 0; k < n_rows; ++k)
+      if (wants_bridge(spread_rows_[k])) new_rows_.push_back(spread_rows_[k]);
+  }
+}
+
+std::size_t Homogeneous::form_on(Context& ctx, std::span<const std::size_t> rows) {
+  ContactTable& t = ctx.pairs;
+  auto film = ctx.particles.field(film_slot_);
+  const auto& radius = ctx.particles.radius;
+  // k: the sphere's new contacts; n: its bridges; L: its film plus its part of its bridges (what
+  // it would hold if they all ruptured). It gives each new bridge g = L / (n + k), the share of
+  // one bridge were L spread equally over all n + k, taking k g from its film first and the rest
+  // from its bridges, each losing the same fraction of the sphere's part of it. Each bridge of
+  // the sphere keeps at least n/(n + k) of that part, so no volume falls to 0 or below.
   touched_.clear();
-  for (std::size_t c : t.made) {
-    if (!eligible(c)) continue;
-    for (Index s : {t.i[c], t.j[c]}) {
+  for (std::size_t c : rows)
+    for (Index s : {t.i[c], t.j[c]})
       if (new_contacts_[s]++ == 0) touched_.push_back(s);
+  std::size_t n_rows = 0;
+  const auto seen = std::as_const(t).state(volume_slot_);
+  if (source_ == Source::films_and_bridges) {
+    n_rows = rows_naming_touched(t);
+    for (std::size_t k = 0; k < n_rows; ++k) {
+      const std::size_t c = spread_rows_[k];
+      const double v = seen[c];
+      if (!(v > 0)) continue;  // the new rows among them too: they hold nothing yet
+      const Index i = t.i[c], j = t.j[c];
+      const double part_i = v * share_of_i(i, j, radius);
+      if (new_contacts_[i]) {
+        ++bridge_count_[i];
+        held_[i] += part_i;
+      }
+      if (new_contacts_[j]) {
+        ++bridge_count_[j];
+        held_[j] += v - part_i;
+      }
     }
   }
-  if (touched_.empty()) return;
-  auto formed = t.state(volume_slot_);  // eligible(c) reads row c only, which no earlier row writes
-  for (std::size_t c : t.made) {
-    if (!eligible(c)) continue;
-    const Index i = t.i[c], j = t.j[c];
-    formed[c] = film[i] / new_contacts_[i] + film[j] / new_contacts_[j];
-    ++formations_;
+  bool any_liquid = false, draws = false;
+  for (Index s : touched_) {
+    const double liquid = film[s] + held_[s];
+    if (!(liquid > 0)) continue;  // a dry sphere gives nothing
+    any_liquid = true;
+    const int k = new_contacts_[s];
+    const double give = liquid / double(bridge_count_[s] + k), from_film = std::min(film[s], k * give);
+    give_[s] = give;
+    if (held_[s] > 0 && k * give > from_film) {
+      draw_[s] = (k * give - from_film) / held_[s];
+      draws = true;
+    }
+    // With no bridge the whole film goes (k g may differ from it by an ulp).
+    film[s] = held_[s] > 0 ? film[s] - from_film : 0.0;
+  }
+  std::size_t formed = 0;
+  wetted_.clear();
+  if (any_liquid) {
+    auto volume = t.state(volume_slot_);
+    if (draws)
+      for (std::size_t k = 0; k < n_rows; ++k) {
+        const std::size_t c = spread_rows_[k];
+        const double v = volume[c];
+        if (!(v > 0)) continue;
+        const Index i = t.i[c], j = t.j[c];
+        const double part_i = v * share_of_i(i, j, radius);
+        volume[c] = v - (part_i * draw_[i] + (v - part_i) * draw_[j]);
+      }
+    for (std::size_t c : rows) {
+      const double v = give_[t.i[c]] + give_[t.j[c]];
+      if (!(v > 0)) continue;
+      volume[c] = v;
+      ++formed;
+      for (Index s : {t.i[c], t.j[c]})
+        if (give_[s] == 0.0) wetted_.push_back(s);  // it held no liquid: now it does
+    }
+    std::sort(wetted_.begin(), wetted_.end());
+    wetted_.erase(std::unique(wetted_.begin(), wetted_.end()), wetted_.end());
   }
   for (Index s : touched_) {
-    film[s] = 0.0;
     new_contacts_[s] = 0;
+    bridge_count_[s] = 0;
+    held_[s] = give_[s] = draw_[s] = 0.0;
   }
+  return formed;
 }
 
 namespace {

@@ -36,10 +36,22 @@ class Homogeneous final : public Component {
  private:
   enum class Split { radius, equal };
   enum class Spread { equal, partner_radius, volume };
+  enum class Source { films, films_and_bridges };
 
   void distribute(Context& ctx);
   void rupture_bridges(Context& ctx);
   void form_bridges(Context& ctx);
+  // Gives a bridge to each row of `rows` (touching pairs with no bridge and a bridge law) from
+  // its spheres' liquid by the new_bridge_source rule (docs/laws.md); returns how many formed
+  // (a row between two spheres without liquid stays dry) and lists in wetted_ the spheres that
+  // held no liquid before and hold a bridge now.
+  std::size_t form_on(Context& ctx, std::span<const std::size_t> rows);
+  // Lists in spread_rows_, in table order, the rows naming a sphere of touched_; their count.
+  std::size_t rows_naming_touched(const ContactTable& t);
+  // Sphere i's part of the liquid of a bridge between i and j, as a rupture would split it.
+  double share_of_i(Index i, Index j, std::span<const double> radius) const {
+    return split_ == Split::radius ? radius[i] / (radius[i] + radius[j]) : 0.5;
+  }
   void check_budget(const Context& ctx);
   // The bridge law acting between two materials (first in the stack), nullptr if none.
   const Interaction* law_for(int material_i, int material_j) const;
@@ -54,6 +66,7 @@ class Homogeneous final : public Component {
   bool distribute_at_start_ = true;
   Split split_ = Split::radius;
   Spread spread_ = Spread::equal;
+  Source source_ = Source::films_and_bridges;
   std::int64_t check_every_ = 1;
 
   // state
@@ -73,6 +86,12 @@ class Homogeneous final : public Component {
   // scratch, sized once: no allocation per step
   std::vector<double> pending_, weight_;
   std::vector<int> new_contacts_;
+  // per sphere while bridges form (form_on): its bridges, the liquid it holds in them, what it
+  // gives each new bridge, and the fraction of its part of each old bridge it draws
+  std::vector<int> bridge_count_;
+  std::vector<double> held_, give_, draw_;
+  std::vector<std::size_t> new_rows_;
+  std::vector<Index> wetted_;  // spheres without liquid that the last form_on gave a bridge
   std::vector<Index> touched_;
   std::vector<std::uint8_t> receives_;   // per sphere: 1 while it has liquid to spread (rupture_bridges)
   std::vector<std::uint32_t> spread_rows_;  // the rows naming such a sphere, table order

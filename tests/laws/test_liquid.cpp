@@ -1,7 +1,8 @@
 // liquid/homogeneous: the initial distribution solves its fixed point (checked by brute force
-// over all pairs), a ruptured bridge's liquid goes where the options say, a new contact forms a
-// bridge from films only, distribute_at: action keeps a dry stage dry, and the conservation
-// check stops a run whose liquid no longer adds up.
+// over all pairs), a ruptured bridge's liquid goes where the options say, a new contact of a
+// sphere whose only liquid is its film takes the whole film, distribute_at: action keeps a dry
+// stage dry, and the conservation check stops a run whose liquid no longer adds up (new
+// contacts between spheres holding bridges: test_liquid_formation.cpp).
 #include "harness.hpp"
 
 #include <catch2/catch.hpp>

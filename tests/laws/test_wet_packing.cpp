@@ -151,7 +151,7 @@ TEST_CASE("agitated wet packing: bridges + films = water at every step while bri
   INFO("ruptures " << r.ruptures << ", formations " << r.formations << ", worst budget error " << r.worst_budget_error);
   CHECK(r.worst_budget_error < 1e-12);
   CHECK(r.negative_volumes == 0);
-  CHECK(r.ruptures > 150);  // the test is not vacuous: liquid did move (measured: 273 and 23)
+  CHECK(r.ruptures > 150);  // the test is not vacuous: liquid did move (measured: 370 and 487)
   CHECK(r.formations > 10);
   CHECK(r.bridged_pairs_checked == 2 * kNx * kNy * kNz);
   REQUIRE(r.unequal_at_contact > 100);
