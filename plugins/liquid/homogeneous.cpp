@@ -1,7 +1,7 @@
 // liquid/homogeneous: the water of a gravimetric content spread in equal bridges over every pair
-// within the debonding gap (a fixed point, since the gap depends on the volume), then moved by
-// rupture and contact events so that bridges + films stay equal to the total, which it checks
-// (docs/laws.md).
+// within the debonding gap (a fixed point, since the gap depends on the volume) or put on the
+// spheres as films, then moved by rupture and contact events so that bridges + films stay equal
+// to the total, which it checks (docs/laws.md).
 #include "liquid.hpp"
 
 #include <granframe/neighbour.hpp>
@@ -31,10 +31,11 @@ Budget measure(const Context& ctx) {
 
 void Homogeneous::declare(Declaration& d) {
   d.summary("Homogeneous liquid: total water Vw = w sum(m_s)/rho_w spread in equal bridges over every pair whose "
-            "gap is within the debonding gap of that volume (fixed point Vb = Vw / Nb(delta_max(Vb))); on "
-            "rupture the bridge's liquid goes to its two spheres and on to their other bridges, or stays on a "
-            "sphere as a film; a new contact between spheres holding liquid forms a bridge from their films and, "
-            "where those are short, their other bridges; bridges + films = Vw is checked.")
+            "gap is within the debonding gap of that volume (fixed point Vb = Vw / Nb(delta_max(Vb))), or put "
+            "on the spheres as films; on rupture the bridge's liquid goes to its two spheres and on to their "
+            "other bridges, or stays on a sphere as a film; a new contact between spheres holding liquid forms "
+            "a bridge from their films and, where those are short, their other bridges; bridges + films = Vw "
+            "is checked.")
       .reference("Richefeu, Radjai, El Youssoufi, Eur. Phys. J. E 21 (2006) 359, sec. 2; Richefeu, El Youssoufi, "
                  "Radjai, Phys. Rev. E 73 (2006) 051304");
   d.real("water_content").unit("-").optional().non_negative().doc(
@@ -47,6 +48,11 @@ void Homogeneous::declare(Declaration& d) {
       .def(std::string("start"))
       .doc("start: the water is distributed once, on the packing as built, before the first step; action: only "
            "when a stage runs liquid.distribute (dry preparation first)");
+  d.choice("initial_placement", {"gaps", "films"})
+      .def(std::string("gaps"))
+      .doc("where the distribution puts the water: gaps: equal bridges in every pair within the debonding gap "
+           "(the fixed point, the paper); films: on each sphere, w m_i/rho_w (needs water_content), no bridge but "
+           "on the pairs touching then, bridges forming as contacts form (a packing assembled from a wet gas)");
   d.choice("new_bridge_source", {"films_and_bridges", "films"})
       .def(std::string("films_and_bridges"))
       .doc("where a new contact's bridge takes its liquid: films_and_bridges: each sphere gives it what it would "
@@ -72,6 +78,9 @@ void Homogeneous::declare(Declaration& d) {
     if (p.has("water_content") == p.has("bridge_volume"))
       e.push_back(p.has("water_content") ? "give water_content or bridge_volume, not both"
                                          : "give the amount of liquid: water_content (-) or bridge_volume (m^3)");
+    else if (p.has("bridge_volume") && p.string("initial_placement") == "films")
+      e.push_back("initial_placement: films needs water_content: bridge_volume is a volume per bond, and films "
+                  "make no bonds");
     return e;
   };
 }
@@ -86,6 +95,7 @@ void Homogeneous::configure(const Params& p) {
   split_ = split == "equal" ? Split::equal : Split::radius;
   const std::string& spread = p.string("rupture_spread");
   spread_ = spread == "partner_radius" ? Spread::partner_radius : spread == "volume" ? Spread::volume : Spread::equal;
+  placement_ = p.string("initial_placement") == "films" ? Placement::films : Placement::gaps;
   source_ = p.string("new_bridge_source") == "films" ? Source::films : Source::films_and_bridges;
   check_every_ = p.integer("check_every");
 }
@@ -232,7 +242,12 @@ void Homogeneous::distribute(Context& ctx) {
 
   std::size_t n_bonds = 0;
   double bond_volume = 0;
-  if (!from_water_content_) {
+  if (placement_ == Placement::films) {
+    // The bonds here are the pairs in contact now (strict overlap, as the kernel's active flag):
+    // they take their bridges from the films below, as new contacts do.
+    if (water > 0) collect(0.0);
+    n_bonds = candidates.size();
+  } else if (!from_water_content_) {
     collect(rupture_bound(ctx, fixed_volume_));
     while (n_bonds < candidates.size() && candidates[n_bonds].threshold == 0.0) ++n_bonds;
     bond_volume = fixed_volume_;
@@ -278,6 +293,26 @@ void Homogeneous::distribute(Context& ctx) {
       if (rows[k] < 0) merged.push_back(candidates[k].pair);
     t.rebuild(merged, p);
     find_rows(rows);
+  }
+  if (placement_ == Placement::films) {
+    for (std::size_t i = 0; i < n; ++i) film[i] = water_content_ * p.mass[i] / density_;
+    total_water_ = water;
+    std::vector<std::size_t> touching(n_bonds);
+    for (std::size_t k = 0; k < n_bonds; ++k) touching[k] = static_cast<std::size_t>(rows[k]);
+    const std::size_t formed = form_on(ctx, touching);
+    const auto formed_volume = std::as_const(t).state(volume_slot_);
+    for (std::size_t c : touching) {
+      // Interacting from now on, as the gaps placement's bonds (below), so that a bond opening
+      // before the capillary law acts still breaks through the event path.
+      if (!(formed_volume[c] > 0)) continue;
+      t.active[c] = 1;
+      t.was_active[c] = 1;
+    }
+    distributed_ = true;
+    ctx.log.info("{}: water {:.4g} m^3 (w = {:g}) placed as films of w m_i/rho_w; {} bridges formed on the pairs "
+                 "in contact, the others form as contacts form",
+                 type(), total_water_, water_content_, formed);
+    return;
   }
   volume = t.state(volume_slot_);
   double gap_reach_min = std::numeric_limits<double>::infinity(), gap_reach_max = 0;

@@ -36,6 +36,7 @@ class Homogeneous final : public Component {
  private:
   enum class Split { radius, equal };
   enum class Spread { equal, partner_radius, volume };
+  enum class Placement { gaps, films };
   enum class Source { films, films_and_bridges };
 
   void distribute(Context& ctx);
@@ -66,6 +67,7 @@ class Homogeneous final : public Component {
   bool distribute_at_start_ = true;
   Split split_ = Split::radius;
   Spread spread_ = Spread::equal;
+  Placement placement_ = Placement::gaps;
   Source source_ = Source::films_and_bridges;
   std::int64_t check_every_ = 1;
 

@@ -1,7 +1,8 @@
-// liquid/homogeneous, new contacts: a contact between spheres holding liquid takes a bridge from
-// their films and, where those are empty, from their other bridges (new_bridge_source:
-// films_and_bridges), conserving the liquid; two dry spheres stay dry; a cluster stirred hard
-// keeps every touching pair of wet spheres bridged at every step.
+// liquid/homogeneous, new contacts and the films placement: a contact between spheres holding
+// liquid takes a bridge from their films and, where those are empty, from their other bridges
+// (new_bridge_source: films_and_bridges), conserving the liquid; two dry spheres stay dry; a
+// cluster stirred hard keeps every touching pair of wet spheres bridged at every step; and
+// initial_placement: films puts w m_i/rho_w on each sphere, with bridges only as contacts form.
 #include "harness.hpp"
 
 #include <catch2/catch.hpp>
@@ -9,6 +10,7 @@
 
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <random>
 
 using namespace granframe;
@@ -246,4 +248,87 @@ TEST_CASE("a stirred cluster: every touching pair with liquid on a sphere holds 
     CHECK(r.negative_volumes == 0);
     CHECK(r.touching_wet_without_bridge > 100);  // measured: 457 pair-steps
   }
+}
+
+namespace {
+
+// Three spheres of a gas, none within reach of another, and a fourth touching the third.
+// Sphere 0 comes at 0.05 m/s toward sphere 1 (0.1 mm away): they touch at 2 ms.
+std::string gas_scene(const std::string& liquid, const std::string& tail) {
+  return fmt::format(R"(
+granframe: 1
+materials: {{glass: {{density: 2700}}}}
+particles:
+  - add: {{position: [0, 0, 0], radius: 0.0005, velocity: [0.05, 0, 0], fixed: true}}
+  - add: {{position: [0.0011, 0, 0], radius: 0.0005, fixed: true}}
+  - add: {{position: [0, 0.004, 0], radius: 0.00075, fixed: true}}
+  - add: {{position: [0.00124, 0.004, 0], radius: 0.0005, fixed: true}}
+integrator: {{type: velocity_verlet, dt: 1.0e-6}}
+interactions:
+  - {{type: elastic/linear, kn: 1000}}
+  - {{type: capillary/richefeu, kappa: 0.4}}
+liquid: {liquid}
+{tail}
+)", fmt::arg("liquid", liquid), fmt::arg("tail", tail));
+}
+
+double sphere_mass(double r) { return 2700 * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
+
+// Checks the films placement right after the distribution, then the collision of 0 and 1.
+void check_films_then_collision(Simulation& sim, int steps_to_contact) {
+  const double w = 0.007, rho = 1000;
+  auto& p = sim.particles();
+  const double radii[4] = {0.0005, 0.0005, 0.00075, 0.0005};
+  double total = 0;
+  for (int k = 0; k < 4; ++k) total += w * sphere_mass(radii[k]) / rho;
+  auto s = liquid_series(sim);
+  CHECK(s.at("liquid_total") == Approx(total).epsilon(1e-15));
+  // Spheres 2 and 3 touch as the water is placed: their bridge forms from their films at once.
+  CHECK(s.at("n_bridges") == 1);
+  CHECK(bridge_between(sim, 2, 3) == Approx(w * (sphere_mass(0.00075) + sphere_mass(0.0005)) / rho).epsilon(1e-15));
+  CHECK(films(sim)[p.local(2)] == 0.0);
+  CHECK(films(sim)[p.local(3)] == 0.0);
+  for (GlobalId id : {0, 1}) CHECK(films(sim)[p.local(id)] == Approx(w * sphere_mass(0.0005) / rho).epsilon(1e-15));
+  CHECK(liquid_sum(sim) == Approx(total).epsilon(1e-15));
+  for (int k = 0; k < steps_to_contact - 50; ++k) sim.step();
+  CHECK(bridge_between(sim, 0, 1) == 0.0);  // no bridge before contact, though within reach
+  for (int k = 0; k < 100; ++k) sim.step();
+  CHECK(bridge_between(sim, 0, 1) == Approx(2 * w * sphere_mass(0.0005) / rho).epsilon(1e-15));
+  CHECK(films(sim)[p.local(0)] == 0.0);
+  CHECK(films(sim)[p.local(1)] == 0.0);
+  s = liquid_series(sim);
+  CHECK(s.at("liquid_formations") == 1);
+  CHECK(s.at("film_volume_sum") == 0.0);
+  CHECK(s.at("bridge_volume_sum") == Approx(total).epsilon(1e-15));
+}
+
+}  // namespace
+
+TEST_CASE("initial_placement: films puts w m_i / rho_w on each sphere, and bridges form as contacts form",
+          "[laws][liquid]") {
+  SECTION("distribute_at: start") {
+    auto t = testing::make_sim(gas_scene(
+        "{type: liquid/homogeneous, water_content: 0.007, density: 1000, initial_placement: films}", "run: {steps: 1}"));
+    check_films_then_collision(**t, 2000);
+  }
+  SECTION("distribute_at: action, the protocol study's scene keys") {
+    auto t = testing::make_sim(gas_scene(
+        "{type: liquid/homogeneous, water_content: 0.007, density: 1000, distribute_at: action, initial_placement: films}",
+        "stages:\n  - {name: dry, until: {steps: 10}}\n  - {name: wet, actions: [liquid.distribute], until: {steps: 1}}"));
+    auto& sim = **t;
+    double total_after_dry_stage = -1;
+    sim.context().events.subscribe("stage_end", [&](const Event&) {
+      if (total_after_dry_stage < 0) total_after_dry_stage = liquid_series(sim).at("liquid_total");
+    });
+    REQUIRE(sim.run_stages() == 0);  // 10 dry steps, then liquid.distribute and one wet step
+    CHECK(total_after_dry_stage == 0.0);
+    check_films_then_collision(sim, 2000 - 11);
+  }
+}
+
+TEST_CASE("initial_placement: films needs water_content", "[laws][liquid][errors]") {
+  const auto errors = testing::scene_errors(gas_scene(
+      "{type: liquid/homogeneous, bridge_volume: 1.0e-12, initial_placement: films}", "run: {steps: 1}"));
+  REQUIRE(errors.size() == 1);
+  CHECK(errors[0].find("initial_placement: films needs water_content") != std::string::npos);
 }
