@@ -125,6 +125,27 @@ TEST_CASE("a new contact between spheres whose films are empty takes its bridge 
   REQUIRE((p.position[p.local(K)] - p.position[p.local(J)]).norm() < 0.001);  // J and K do touch
   CHECK(bridge_between(sim, J, K) == 0.0);
   for (double f : films(sim)) CHECK(f == 0.0);
+  // Every bridge's cached shape is that of its volume now (the capillary law saw the column
+  // change): rupture gap V^(1/3) (theta = 0), decay 1/lambda = 1/(0.9 sqrt(V/(R' r))); and the
+  // law's range is the rupture gap of the largest volume.
+  auto& pairs = sim.pairs();
+  const auto cached = pairs.state(pairs.find_state("capillary_richefeu.cached_volume"));
+  const auto rupture = pairs.state(pairs.find_state("capillary_richefeu.rupture_gap"));
+  const auto decay = pairs.state(pairs.find_state("capillary_richefeu.decay"));
+  double largest = 0;
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    const double v = bridges(sim)[c];
+    if (!(v > 0)) continue;
+    largest = std::max(largest, v);
+    const double ri = p.radius[pairs.i[c]], rj = p.radius[pairs.j[c]];
+    const double lambda = 0.9 * std::sqrt(v / (2 * ri * rj / (ri + rj) * std::max(ri / rj, rj / ri)));
+    CHECK(cached[c] == v);
+    CHECK(rupture[c] == Approx(std::cbrt(v)).epsilon(1e-15));
+    CHECK(decay[c] == Approx(1 / lambda).epsilon(1e-14));
+  }
+  auto* law = dynamic_cast<Interaction*>(sim.component("capillary/richefeu"));
+  REQUIRE(law);
+  CHECK(law->range(sim.context()) == Approx(std::cbrt(largest)).epsilon(1e-15));
   const auto s = liquid_series(sim);
   CHECK(s.at("n_bridges") == 10);
   CHECK(s.at("liquid_formations") == 4);
