@@ -1,9 +1,11 @@
 // liquid/homogeneous: the water of a gravimetric content spread in equal bridges over every pair
-// within the debonding gap (a fixed point, since the gap depends on the volume), then moved by
-// rupture and contact events so that bridges + films stay equal to the total (docs/laws.md).
+// within the debonding gap (a fixed point, since the gap depends on the volume) or put on the
+// spheres as films, then moved by rupture and contact events so that bridges + films stay equal
+// to the total, which it checks (docs/laws.md).
 #include "liquid.hpp"
 
 #include <granframe/neighbour.hpp>
+#include <granframe/simd.hpp>
 
 #include <fmt/format.h>
 
@@ -29,9 +31,11 @@ Budget measure(const Context& ctx) {
 
 void Homogeneous::declare(Declaration& d) {
   d.summary("Homogeneous liquid: total water Vw = w sum(m_s)/rho_w spread in equal bridges over every pair whose "
-            "gap is within the debonding gap of that volume (fixed point Vb = Vw / Nb(delta_max(Vb))); on "
-            "rupture the bridge's liquid goes to its two spheres and on to their other bridges, or stays on a "
-            "sphere as a film; a new contact forms a bridge from the films of its spheres.")
+            "gap is within the debonding gap of that volume (fixed point Vb = Vw / Nb(delta_max(Vb))), or put "
+            "on the spheres as films; on rupture the bridge's liquid goes to its two spheres and on to their "
+            "other bridges, or stays on a sphere as a film; a new contact between spheres holding liquid forms "
+            "a bridge from their films and, where those are short, their other bridges; bridges + films = Vw "
+            "is checked.")
       .reference("Richefeu, Radjai, El Youssoufi, Eur. Phys. J. E 21 (2006) 359, sec. 2; Richefeu, El Youssoufi, "
                  "Radjai, Phys. Rev. E 73 (2006) 051304");
   d.real("water_content").unit("-").optional().non_negative().doc(
@@ -44,6 +48,23 @@ void Homogeneous::declare(Declaration& d) {
       .def(std::string("start"))
       .doc("start: the water is distributed once, on the packing as built, before the first step; action: only "
            "when a stage runs liquid.distribute (dry preparation first)");
+  d.choice("initial_placement", {"gaps", "films"})
+      .def(std::string("gaps"))
+      .doc("where the distribution puts the water: gaps: equal bridges in every pair within the debonding gap "
+           "(the fixed point, the paper); films: on each sphere, w m_i/rho_w (needs water_content), no bridge but "
+           "on the pairs touching then, bridges forming as contacts form (a packing assembled from a wet gas)");
+  d.choice("new_bridge_source", {"films_and_bridges", "films"})
+      .def(std::string("films_and_bridges"))
+      .doc("where a new contact's bridge takes its liquid: films_and_bridges: each sphere gives it what it would "
+           "give each of its bridges with its liquid spread equally over them and the new one, from its film "
+           "first, then from its other bridges in proportion to its part of each (every contact of spheres "
+           "holding liquid is wet); films: the spheres' whole films only (none: the contact stays dry)");
+  d.integer("check_every")
+      .unit("steps")
+      .min(1)
+      .def(std::int64_t(1))
+      .doc("steps between checks that bridges + films = Vw to 1e-10 Vw (the run stops with a diagnosis, exit "
+           "status 3, otherwise)");
   d.choice("rupture_split", {"radius", "equal"})
       .def(std::string("radius"))
       .doc("how a ruptured bridge's liquid is split between its two spheres: in proportion to their radii "
@@ -57,6 +78,9 @@ void Homogeneous::declare(Declaration& d) {
     if (p.has("water_content") == p.has("bridge_volume"))
       e.push_back(p.has("water_content") ? "give water_content or bridge_volume, not both"
                                          : "give the amount of liquid: water_content (-) or bridge_volume (m^3)");
+    else if (p.has("bridge_volume") && p.string("initial_placement") == "films")
+      e.push_back("initial_placement: films needs water_content: bridge_volume is a volume per bond, and films "
+                  "make no bonds");
     return e;
   };
 }
@@ -71,6 +95,9 @@ void Homogeneous::configure(const Params& p) {
   split_ = split == "equal" ? Split::equal : Split::radius;
   const std::string& spread = p.string("rupture_spread");
   spread_ = spread == "partner_radius" ? Spread::partner_radius : spread == "volume" ? Spread::volume : Spread::equal;
+  placement_ = p.string("initial_placement") == "films" ? Placement::films : Placement::gaps;
+  source_ = p.string("new_bridge_source") == "films" ? Source::films : Source::films_and_bridges;
+  check_every_ = p.integer("check_every");
 }
 
 void Homogeneous::setup(Context& ctx) {
@@ -104,25 +131,23 @@ void Homogeneous::setup(Context& ctx) {
   pending_.assign(p.size(), 0.0);
   weight_.assign(p.size(), 0.0);
   new_contacts_.assign(p.size(), 0);
+  bridge_count_.assign(p.size(), 0);
+  held_.assign(p.size(), 0.0);
+  give_.assign(p.size(), 0.0);
+  draw_.assign(p.size(), 0.0);
   receives_.assign(p.size(), 0);
   touched_.reserve(p.size());
   if (distribute_at_start_ && !particles_carry_liquid) distribute(ctx);
 }
 
-PhaseMask Homogeneous::phases() const {
-  PhaseMask m = phase_bit(Phase::contact_events);
-#ifndef NDEBUG
-  m |= phase_bit(Phase::post_step);  // debug builds check the budget every step
-#endif
-  return m;
-}
+PhaseMask Homogeneous::phases() const { return phase_bit(Phase::contact_events) | phase_bit(Phase::post_step); }
 
 void Homogeneous::run(Phase phase, Context& ctx) {
   if (!distributed_) return;
   if (phase == Phase::contact_events) {
     rupture_bridges(ctx);
     form_bridges(ctx);
-  } else if (phase == Phase::post_step) {
+  } else if (phase == Phase::post_step && (ctx.step + 1) % check_every_ == 0) {  // after steps N, 2N, ...
     check_budget(ctx);
   }
 }
@@ -217,7 +242,12 @@ void Homogeneous::distribute(Context& ctx) {
 
   std::size_t n_bonds = 0;
   double bond_volume = 0;
-  if (!from_water_content_) {
+  if (placement_ == Placement::films) {
+    // The bonds here are the pairs in contact now (strict overlap, as the kernel's active flag):
+    // they take their bridges from the films below, as new contacts do.
+    if (water > 0) collect(0.0);
+    n_bonds = candidates.size();
+  } else if (!from_water_content_) {
     collect(rupture_bound(ctx, fixed_volume_));
     while (n_bonds < candidates.size() && candidates[n_bonds].threshold == 0.0) ++n_bonds;
     bond_volume = fixed_volume_;
@@ -263,6 +293,26 @@ void Homogeneous::distribute(Context& ctx) {
       if (rows[k] < 0) merged.push_back(candidates[k].pair);
     t.rebuild(merged, p);
     find_rows(rows);
+  }
+  if (placement_ == Placement::films) {
+    for (std::size_t i = 0; i < n; ++i) film[i] = water_content_ * p.mass[i] / density_;
+    total_water_ = water;
+    std::vector<std::size_t> touching(n_bonds);
+    for (std::size_t k = 0; k < n_bonds; ++k) touching[k] = static_cast<std::size_t>(rows[k]);
+    const std::size_t formed = form_on(ctx, touching);
+    const auto formed_volume = std::as_const(t).state(volume_slot_);
+    for (std::size_t c : touching) {
+      // Interacting from now on, as the gaps placement's bonds (below), so that a bond opening
+      // before the capillary law acts still breaks through the event path.
+      if (!(formed_volume[c] > 0)) continue;
+      t.active[c] = 1;
+      t.was_active[c] = 1;
+    }
+    distributed_ = true;
+    ctx.log.info("{}: water {:.4g} m^3 (w = {:g}) placed as films of w m_i/rho_w; {} bridges formed on the pairs "
+                 "in contact, the others form as contacts form",
+                 type(), total_water_, water_content_, formed);
+    return;
   }
   volume = t.state(volume_slot_);
   double gap_reach_min = std::numeric_limits<double>::infinity(), gap_reach_max = 0;
@@ -333,25 +383,9 @@ void Homogeneous::rupture_bridges(Context& ctx) {
     }
     return 1.0;
   };
-  // Only the rows naming a receiving sphere can change: listed first by one branch-free pass
-  // over the indices (a rupture touches two spheres; the two passes below ran over every row,
-  // 160 us a rupture in the wet 8000-sphere packing). The rows left out would add nothing, so
-  // the sums are the same numbers as over the whole table.
-  const std::size_t m = t.size();
-  if (receives_.size() != pending_.size()) receives_.assign(pending_.size(), 0);
-  for (Index i : touched_) receives_[i] = 1;
-  spread_rows_.resize(m);
-  std::size_t n_rows = 0;
-  {
-    const Index* __restrict ti = t.i.data();
-    const Index* __restrict tj = t.j.data();
-    const std::uint8_t* __restrict receives = receives_.data();
-    std::uint32_t* __restrict rows = spread_rows_.data();
-    for (std::size_t c = 0; c < m; ++c) {
-      rows[n_rows] = static_cast<std::uint32_t>(c);
-      n_rows += receives[ti[c]] | receives[tj[c]];
-    }
-  }
+  // Only the rows naming a receiving sphere can change (rows_naming_touched): the rows left out
+  // would add nothing, so the sums are the same numbers as over the whole table.
+  const std::size_t n_rows = rows_naming_touched(t);
   for (std::size_t k = 0; k < n_rows; ++k) {
     const std::size_t c = spread_rows_[k];
     if (!(volume[c] > 0)) continue;
@@ -368,7 +402,6 @@ void Homogeneous::rupture_bridges(Context& ctx) {
     if (pending_[j] > 0 && weight_[j] > 0) add += pending_[j] * weight_of(c, i) / weight_[j];
     volume[c] += add;
   }
-  for (Index i : touched_) receives_[i] = 0;
   for (Index i : touched_) {
     if (!(weight_[i] > 0)) film[i] += pending_[i];
     pending_[i] = 0.0;
@@ -376,48 +409,208 @@ void Homogeneous::rupture_bridges(Context& ctx) {
   }
 }
 
+std::size_t Homogeneous::rows_naming_touched(const ContactTable& t) {
+  // One branch-free pass over the indices: an event touches a few spheres, and two passes over
+  // every row per event were the liquid's largest cost (docs/performance.md).
+  const std::size_t m = t.size();
+  if (receives_.size() != pending_.size()) receives_.assign(pending_.size(), 0);
+  for (Index i : touched_) receives_[i] = 1;
+  spread_rows_.resize(m);
+  std::size_t n_rows = 0;
+  {
+    const Index* __restrict ti = t.i.data();
+    const Index* __restrict tj = t.j.data();
+    const std::uint8_t* __restrict receives = receives_.data();
+    std::uint32_t* __restrict rows = spread_rows_.data();
+    for (std::size_t c = 0; c < m; ++c) {
+      rows[n_rows] = static_cast<std::uint32_t>(c);
+      n_rows += receives[ti[c]] | receives[tj[c]];
+    }
+  }
+  for (Index i : touched_) receives_[i] = 0;
+  return n_rows;
+}
+
 void Homogeneous::form_bridges(Context& ctx) {
   ContactTable& t = ctx.pairs;
   if (t.made.empty()) return;
-  // Read-only until a bridge forms (most contacts made in a wet packing already hold one): the
-  // column is taken for writing only then (ContactTable::state_version).
+  // A contact made this step with no bridge yet, touching, between wettable materials. Read
+  // through a const table: the column is taken for writing only when a bridge forms
+  // (ContactTable::state_version).
   const auto volume = std::as_const(t).state(volume_slot_);
-  auto film = ctx.particles.field(film_slot_);
   const auto& material = ctx.particles.material;
-  // A contact made this step with no bridge yet, touching, between wettable materials, where
-  // at least one sphere carries a film, takes the whole films of both spheres (a sphere with
-  // several such contacts this step splits its film equally among them).
-  auto eligible = [&](std::size_t c) {
-    const Index i = t.i[c], j = t.j[c];
-    return volume[c] == 0.0 && t.gap[c] <= 0.0 && (film[i] > 0 || film[j] > 0) && law_for(material[i], material[j]);
+  auto wants_bridge = [&](std::size_t c) {
+    return volume[c] == 0.0 && t.gap[c] <= 0.0 && law_for(material[t.i[c]], material[t.j[c]]) != nullptr;
   };
-  touched_.clear();
-  for (std::size_t c : t.made) {
-    if (!eligible(c)) continue;
-    for (Index s : {t.i[c], t.j[c]}) {
-      if (new_contacts_[s]++ == 0) touched_.push_back(s);
-    }
-  }
-  if (touched_.empty()) return;
-  auto formed = t.state(volume_slot_);  // eligible(c) reads row c only, which no earlier row writes
-  for (std::size_t c : t.made) {
-    if (!eligible(c)) continue;
-    const Index i = t.i[c], j = t.j[c];
-    formed[c] = film[i] / new_contacts_[i] + film[j] / new_contacts_[j];
-    ++formations_;
-  }
-  for (Index s : touched_) {
-    film[s] = 0.0;
-    new_contacts_[s] = 0;
+  new_rows_.clear();
+  for (std::size_t c : t.made)
+    if (wants_bridge(c)) new_rows_.push_back(c);
+  // A dry sphere that takes liquid from a new contact wets its other contacts too, which form in
+  // the next round, until no dry sphere is wetted: a contact of a sphere holding liquid is wet.
+  while (!new_rows_.empty()) {
+    formations_ += static_cast<std::int64_t>(form_on(ctx, new_rows_));
+    new_rows_.clear();
+    if (wetted_.empty() || source_ == Source::films) break;
+    touched_.assign(wetted_.begin(), wetted_.end());
+    const std::size_t n_rows = rows_naming_touched(t);
+    for (std::size_t k = 0; k < n_rows; ++k)
+      if (wants_bridge(spread_rows_[k])) new_rows_.push_back(spread_rows_[k]);
   }
 }
 
-void Homogeneous::check_budget(const Context& ctx) const {
-  const Budget b = measure(ctx);
-  if (std::abs(b.total() - total_water_) > 1e-10 * std::max(total_water_, 1e-300))
-    throw std::logic_error(fmt::format("{}: liquid not conserved at step {}: bridges {:.17g} + films {:.17g} = {:.17g} "
-                                       "m^3, distributed {:.17g} m^3",
-                                       type(), ctx.step, b.bridges, b.films, b.total(), total_water_));
+std::size_t Homogeneous::form_on(Context& ctx, std::span<const std::size_t> rows) {
+  ContactTable& t = ctx.pairs;
+  auto film = ctx.particles.field(film_slot_);
+  const auto& radius = ctx.particles.radius;
+  // k: the sphere's new contacts; n: its bridges; L: its film plus its part of its bridges (what
+  // it would hold if they all ruptured). It gives each new bridge g = L / (n + k), the share of
+  // one bridge were L spread equally over all n + k, taking k g from its film first and the rest
+  // from its bridges, each losing the same fraction of the sphere's part of it. Each bridge of
+  // the sphere keeps at least n/(n + k) of that part, so no volume falls to 0 or below.
+  touched_.clear();
+  for (std::size_t c : rows)
+    for (Index s : {t.i[c], t.j[c]})
+      if (new_contacts_[s]++ == 0) touched_.push_back(s);
+  std::size_t n_rows = 0;
+  const auto seen = std::as_const(t).state(volume_slot_);
+  if (source_ == Source::films_and_bridges) {
+    n_rows = rows_naming_touched(t);
+    for (std::size_t k = 0; k < n_rows; ++k) {
+      const std::size_t c = spread_rows_[k];
+      const double v = seen[c];
+      if (!(v > 0)) continue;  // the new rows among them too: they hold nothing yet
+      const Index i = t.i[c], j = t.j[c];
+      const double part_i = v * share_of_i(i, j, radius);
+      if (new_contacts_[i]) {
+        ++bridge_count_[i];
+        held_[i] += part_i;
+      }
+      if (new_contacts_[j]) {
+        ++bridge_count_[j];
+        held_[j] += v - part_i;
+      }
+    }
+  }
+  bool any_liquid = false, draws = false;
+  for (Index s : touched_) {
+    const double liquid = film[s] + held_[s];
+    if (!(liquid > 0)) continue;  // a dry sphere gives nothing
+    any_liquid = true;
+    const int k = new_contacts_[s];
+    const double give = liquid / double(bridge_count_[s] + k), from_film = std::min(film[s], k * give);
+    give_[s] = give;
+    if (held_[s] > 0 && k * give > from_film) {
+      draw_[s] = (k * give - from_film) / held_[s];
+      draws = true;
+    }
+    // With no bridge the whole film goes (k g may differ from it by an ulp).
+    film[s] = held_[s] > 0 ? film[s] - from_film : 0.0;
+  }
+  std::size_t formed = 0;
+  wetted_.clear();
+  if (any_liquid) {
+    auto volume = t.state(volume_slot_);
+    if (draws)
+      for (std::size_t k = 0; k < n_rows; ++k) {
+        const std::size_t c = spread_rows_[k];
+        const double v = volume[c];
+        if (!(v > 0)) continue;
+        const Index i = t.i[c], j = t.j[c];
+        const double part_i = v * share_of_i(i, j, radius);
+        volume[c] = v - (part_i * draw_[i] + (v - part_i) * draw_[j]);
+      }
+    for (std::size_t c : rows) {
+      const double v = give_[t.i[c]] + give_[t.j[c]];
+      if (!(v > 0)) continue;
+      volume[c] = v;
+      ++formed;
+      for (Index s : {t.i[c], t.j[c]})
+        if (give_[s] == 0.0) wetted_.push_back(s);  // it held no liquid: now it does
+    }
+    std::sort(wetted_.begin(), wetted_.end());
+    wetted_.erase(std::unique(wetted_.begin(), wetted_.end()), wetted_.end());
+  }
+  for (Index s : touched_) {
+    new_contacts_[s] = 0;
+    bridge_count_[s] = 0;
+    held_[s] = give_[s] = draw_[s] = 0.0;
+  }
+  return formed;
+}
+
+namespace {
+
+// The sum of a column to within ~140 ulps of the sum whatever its length (the values are >= 0):
+// eight running sums over blocks of 1024 (128 terms each), the blocks' sums added with
+// Neumaier's compensation. A plain running sum over 10^6 bridges could drift by 10^6 ulps.
+double column_sum(std::span<const double> x) {
+  double result = 0;
+  simd::run(simd::level(), [&] {
+    constexpr std::size_t kLanes = 8, kRows = 1024;
+    const double* __restrict v = x.data();
+    const std::size_t n = x.size();
+    double sum = 0, compensation = 0;
+    for (std::size_t b = 0; b < n; b += kRows) {
+      const std::size_t e = std::min(n, b + kRows);
+      double lane[kLanes] = {};
+      std::size_t c = b;
+      for (; c + kLanes <= e; c += kLanes)
+        for (std::size_t l = 0; l < kLanes; ++l) lane[l] += v[c + l];
+      for (; c < e; ++c) lane[0] += v[c];
+      const double block = ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+      const double t = sum + block;
+      compensation += std::abs(sum) >= std::abs(block) ? (sum - t) + block : (block - t) + sum;
+      sum = t;
+    }
+    result = sum + compensation;
+  });
+  return result;
+}
+
+}  // namespace
+
+void Homogeneous::check_budget(const Context& ctx) {
+  // The bridges are summed again only if someone took their column for writing or the rows
+  // changed since the last check (ContactTable::state_version, generation): otherwise their sum
+  // is the one checked then, and most steps skip the pass over every row (its cost:
+  // docs/performance.md, the liquid's check). The films have no version: summed every time.
+  const ContactTable& t = ctx.pairs;
+  const bool bridges_unchanged = checked_step_ >= 0 && checked_generation_ == t.generation() &&
+                                 checked_version_ == t.state_version(volume_slot_);
+  const double bridges = bridges_unchanged ? checked_bridges_ : column_sum(t.state(volume_slot_));
+  const double films = column_sum(std::as_const(ctx.particles).field(film_slot_).first(ctx.particles.owned()));
+  const double total = bridges + films, error = total - total_water_;
+  const std::int64_t step = ctx.step + 1;  // the step ending now, numbered as the guards number it
+  // Tolerance 1e-10 Vw: round-off stays far below it (docs/laws.md), and one lost bridge of a
+  // million-sphere packing is 2e-7 Vw. Written so that a NaN fails.
+  if (std::abs(error) <= 1e-10 * total_water_ || (total_water_ == 0 && total == 0)) {
+    checked_step_ = step;
+    checked_generation_ = t.generation();
+    checked_version_ = t.state_version(volume_slot_);
+    checked_bridges_ = bridges;
+    checked_ruptures_ = ruptures_;
+    checked_formations_ = formations_;
+    return;
+  }
+  const auto volume = std::as_const(ctx.pairs).state(volume_slot_);
+  const auto film = std::as_const(ctx.particles).field(film_slot_);
+  std::size_t bad_volumes = 0, bad_films = 0;
+  for (double v : volume) bad_volumes += !(v >= 0 && v <= std::numeric_limits<double>::max());
+  for (double f : film.first(ctx.particles.owned())) bad_films += !(f >= 0 && f <= std::numeric_limits<double>::max());
+  throw NumericalError(
+      fmt::format("{}: liquid not conserved at step {}: bridges + films = {:.17g} m^3, distributed {:.17g} m^3 "
+                  "(relative error {:.3g}, tolerance 1e-10)",
+                  type(), step, total, total_water_, total_water_ > 0 ? error / total_water_ : error),
+      fmt::format("step {} (t = {:g} s): {}: bridges {:.17g} m^3 + films {:.17g} m^3 = {:.17g} m^3 against the "
+                  "{:.17g} m^3 distributed: {:+.3g} m^3; {} bridge volumes and {} films negative or not finite; "
+                  "{}; {} ruptures and {} formations since.\nlikely cause: something other than the liquid wrote the "
+                  "contact column bridge_volume or the particle field film_volume (a plugin, or a checkpoint or "
+                  "snapshot whose liquid does not match the component's saved total); otherwise a bookkeeping "
+                  "error of the liquid: please report it with the scene",
+                  step, ctx.time + ctx.dt, type(), bridges, films, total, total_water_, error, bad_volumes, bad_films,
+                  checked_step_ >= 0 ? fmt::format("the last check passed at step {}", checked_step_)
+                                     : std::string("no check passed before"),
+                  ruptures_ - checked_ruptures_, formations_ - checked_formations_));
 }
 
 void Homogeneous::series(Context& ctx, SeriesSink& sink) {
