@@ -213,8 +213,8 @@ def main():
     dry = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps)
     wet = granframe_scene(work, os.path.join(work, "packing8000.txt"), lo, hi, args.steps, "wet_periodic_8000.yaml")
     # The peer's arithmetic: LAMMPS runs the friction law as printed (explicit viscous force, capped
-    # by Coulomb), granframe's default caps it so that it cannot reverse the sliding in one step
-    # (viscous_update: limited, docs/laws.md), which costs a contact count per sphere. The explicit
+    # by Coulomb), granframe's default takes it implicitly in the sliding velocity (viscous_update:
+    # relaxed, docs/laws.md), which costs a contact count per sphere and a history. The explicit
     # run is past that law's stability bound at this dt (hence --force), as the peer's run is.
     dry_explicit = os.path.join(work, "scene_dry_explicit.yaml")
     text = open(dry).read()
@@ -372,9 +372,9 @@ def main():
               f"| granframe wet / dry, 2 threads | {r_w2[0]:.2f} | {r_w2[1]:.2f} - {r_w2[2]:.2f} | <= 1.5 | {ok(r_w2[0], 1.5)} | |",
               f"| granframe dry 1 thread with the peer's arithmetic (viscous_update: explicit) / LAMMPS 1 rank | {r_x[0]:.2f} | "
               f"{r_x[1]:.2f} - {r_x[2]:.2f} | (information) | | {per_core(r_xc)} |",
-              "", "The targets are judged on granframe's default, `viscous_update: limited`, which caps the viscous friction "
-              "so that it cannot reverse a contact's sliding within a step and so needs each sphere's count of frictional "
-              "contacts; the last row runs the law as LAMMPS does (the printed law, past its stability bound at this dt: "
+              "", "The targets are judged on granframe's default, `viscous_update: relaxed`, which takes the viscous "
+              "friction implicitly in the sliding velocity and so needs each sphere's count of frictional contacts and a "
+              "three-column history per contact; the last row runs the law as LAMMPS does (the printed law, past its stability bound at this dt: "
               "docs/laws.md)."]
     # What limits a target that is not met (the analysis behind it: docs/performance.md).
     limits = []

@@ -56,8 +56,9 @@ class NotCounted(unittest.TestCase):
         # The cap of the capillary law, the pm ~ 0 definition and the 100 Pa servo target.
         for key in ("u_ft", "u_pm", "c_pm"):
             self.assertEqual(R.NOT_COUNTED[key][0], R.BY_CONSTRUCTION, key)
-        for key in ("u_zdiff", "u_z"):
-            self.assertEqual(R.NOT_COUNTED[key][0], R.DERIVED, key)
+        self.assertEqual(R.NOT_COUNTED["u_zdiff"][0], R.DERIVED)
+        # z is what the preparation is calibrated on (docs/protocol.md): matched, not predicted.
+        self.assertEqual(R.NOT_COUNTED["u_z"][0], R.CALIBRATED)
         keys = {q[0] for q in R.QUANTITIES}
         self.assertTrue(set(R.NOT_COUNTED) <= keys, "NOT_COUNTED names a row that is not in the table")
 

@@ -1,6 +1,26 @@
 # Richefeu, Radjai & El Youssoufi (2006), the dry packing at 100 Pa (paper Sec. 7, Figs. 10, 13):
-# the compacted state of compact.yaml with friction on under 100 Pa, no liquid. tools/reproduce
-# resumes it from compact.yaml's checkpoint; run alone, it repeats the compaction at 1e-6 s.
+# "the same packing compressed isotropically for pm = 100 Pa without capillary cohesion": the
+# pm ~ 0 wet packing (end of hold) dried (water content 0, every bridge removed) and confined.
+# tools/reproduce resumes it from wet_unconfined.yaml's checkpoint.
+#
+# Fixed by the paper (Table 1 and Sec. 2): N = 8000 (this file: 8000), d = 1, 1.5, 2 mm in equal
+# numbers, glass 2700 kg/m^3, kn = 1000 N/m, alpha_n = 0.8, gamma_t = 1 N s/m, mu = 0.4,
+# kappa = 0.4 N/m (theta = 0), w = 0.007, water 1000 kg/m^3, dt = 1e-6 s, six rigid frictionless
+# walls, no gravity. Open choices (docs/protocol.md, "The protocol study"):
+#  - gas: random placement at solid fraction 0.23 in a 42.2 mm cube;
+#  - the assembly is wet from the start (liquid as films, bridges formed on contact), at the
+#    paper's friction, under servo walls at p_c = 60 Pa: p_c is the one calibrated knob, chosen so
+#    that z ~ 6 at pm ~ 0 (the one number the paper gives about its preparation); 1, 10, 30, 100 Pa
+#    give z = 5.1, 5.4, 5.8, 6.3 (1000 spheres);
+#  - then the paper's "liquid bonds homogeneously distributed into all gaps within the debonding
+#    distance": the water is redistributed in equal bridges over every such gap (the fixed point of
+#    docs/laws.md) as the walls release to 1 Pa;
+#  - pm ~ 0 is held by fixing the walls where the release left them;
+#  - stage lengths: the assembly ends at rest (kinetic/elastic energy and unbalanced force, without
+#    the Coulomb test) or after 1.5 s (on_limit: continue); the wet stages have fixed lengths, and
+#    docs/reproduction.md measures how far from the paper's equilibrium each ends.
+# The component list is the same in the four scenes: a checkpoint can only be resumed by a scene
+# with the same components.
 granframe: 1
 name: richefeu2006-dry-confined
 seed: 1
@@ -18,26 +38,35 @@ integrator: {type: velocity_verlet, dt: 1.0e-6}   # Table 1
 interactions:
   - {type: elastic/linear, kn: 1000}
   - {type: damping/normal_viscous, alpha_n: 0.8}
-  # walls: false — the paper's walls carry no bridges.
+  # walls: false: the paper's walls carry no bridges.
   - {type: capillary/richefeu, kappa: 0.4, contact_angle: 0, lambda_c: 0.9, walls: false}
   - {type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4}
-# Never distributed in this scene: the capillary law and the liquid are listed so that the scene
-# can resume from compact.yaml's checkpoint (same components); with no water no bridge forms.
-liquid: {type: liquid/homogeneous, water_content: 0.007, density: 1000, distribute_at: action}
+# Placed as films by the assembly's action; the release stage redistributes it into the gaps.
+liquid: {type: liquid/homogeneous, water_content: 0.007, density: 1000, distribute_at: action, initial_placement: films}
 boundaries:
   - {type: boundary/wall_box, pressure: 100, friction: 0}
 stages:
-  # Step 1, as compact.yaml (which runs it at dt = 4e-6 s): dry, frictionless, servo walls at 100 Pa.
+  # Step 1: the wet assembly from the gas (films, bridges on contact), mu = 0.4, servo at 60 Pa.
   - name: compact
-    set: {interactions.3.mu: 0}
-    until: {equilibrium: {coulomb_cone: false}, max_time: 1.0, on_limit: continue}
-  # The paper's dry packing: "the same packing compressed isotropically for pm = 100 Pa without
-  # capillary cohesion". The compacted dry state (step 1) gets friction on (mu = 0.4) under the
-  # same 100 Pa servo, for 0.03 s. No liquid is ever distributed: the capillary law and the
-  # liquid stay in the component list only so that this scene can resume from compact.yaml's
-  # checkpoint (a dry contact has no film, so no bridge ever forms).
+    set: {boundaries.0.pressure: 60}
+    actions: [liquid.distribute]
+    until: {equilibrium: {coulomb_cone: false}, max_time: 1.5, on_limit: continue}
+  # Step 2: the water into every gap within the debonding distance (equal bridges, the fixed
+  # point), walls to 1 Pa (0.6 % of p0 = 178 Pa: six walls cannot hold zero pressure and stay put).
+  - name: release
+    set: {boundaries.0.pressure: 1, liquid.initial_placement: gaps}
+    actions: [liquid.distribute]
+    until: {time: 0.1}
+  # Step 3, the paper's pm ~ 0: walls held where the release left them.
+  - name: hold
+    set: {boundaries.0.mode: fixed}
+    until: {time: 0.1}
+  # The dry packing: the pm ~ 0 packing without water (every bridge and film emptied), servo at
+  # 100 Pa.
   - name: confine_dry
-    until: {time: 0.03}
+    set: {liquid.water_content: 0}
+    actions: [liquid.distribute]
+    until: {time: 0.15}
 observers:
   - {type: snapshot, at: stage_end}
   - {type: liquid, at: stage_end}

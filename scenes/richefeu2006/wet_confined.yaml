@@ -1,7 +1,25 @@
-# Richefeu, Radjai & El Youssoufi (2006), the wet packing confined at 100 Pa (paper Sec. 7,
-# Figs. 10, 11, 13-15): wet_unconfined.yaml followed by the confinement stage. tools/reproduce
-# resumes it from wet_unconfined.yaml's checkpoint (end of hold), so the pm ~ 0 state is the
-# same; run alone, it repeats every stage. Every open choice is commented at its stage.
+# Richefeu, Radjai & El Youssoufi (2006), the wet packing confined at 100 Pa (paper Sec. 7, Figs.
+# 10, 11, 13-15): "an isotropic stress pm = 100 Pa applied to the wet packing prepared with pm = 0".
+# tools/reproduce resumes it from wet_unconfined.yaml's checkpoint (end of hold).
+#
+# Fixed by the paper (Table 1 and Sec. 2): N = 8000 (this file: 8000), d = 1, 1.5, 2 mm in equal
+# numbers, glass 2700 kg/m^3, kn = 1000 N/m, alpha_n = 0.8, gamma_t = 1 N s/m, mu = 0.4,
+# kappa = 0.4 N/m (theta = 0), w = 0.007, water 1000 kg/m^3, dt = 1e-6 s, six rigid frictionless
+# walls, no gravity. Open choices (docs/protocol.md, "The protocol study"):
+#  - gas: random placement at solid fraction 0.23 in a 42.2 mm cube;
+#  - the assembly is wet from the start (liquid as films, bridges formed on contact), at the
+#    paper's friction, under servo walls at p_c = 60 Pa: p_c is the one calibrated knob, chosen so
+#    that z ~ 6 at pm ~ 0 (the one number the paper gives about its preparation); 1, 10, 30, 100 Pa
+#    give z = 5.1, 5.4, 5.8, 6.3 (1000 spheres);
+#  - then the paper's "liquid bonds homogeneously distributed into all gaps within the debonding
+#    distance": the water is redistributed in equal bridges over every such gap (the fixed point of
+#    docs/laws.md) as the walls release to 1 Pa;
+#  - pm ~ 0 is held by fixing the walls where the release left them;
+#  - stage lengths: the assembly ends at rest (kinetic/elastic energy and unbalanced force, without
+#    the Coulomb test) or after 1.5 s (on_limit: continue); the wet stages have fixed lengths, and
+#    docs/reproduction.md measures how far from the paper's equilibrium each ends.
+# The component list is the same in the four scenes: a checkpoint can only be resumed by a scene
+# with the same components.
 granframe: 1
 name: richefeu2006-wet-confined
 seed: 1
@@ -19,43 +37,30 @@ integrator: {type: velocity_verlet, dt: 1.0e-6}   # Table 1
 interactions:
   - {type: elastic/linear, kn: 1000}
   - {type: damping/normal_viscous, alpha_n: 0.8}
-  # walls: false — the paper's walls carry no bridges.
+  # walls: false: the paper's walls carry no bridges.
   - {type: capillary/richefeu, kappa: 0.4, contact_angle: 0, lambda_c: 0.9, walls: false}
   - {type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4}
-# Bridges are assigned by the release stage's action (liquid.distribute) on the compacted packing;
-# the component list is compact.yaml's, so that this scene can resume from its checkpoint.
-liquid: {type: liquid/homogeneous, water_content: 0.007, density: 1000, distribute_at: action}
+# Placed as films by the assembly's action; the release stage redistributes it into the gaps.
+liquid: {type: liquid/homogeneous, water_content: 0.007, density: 1000, distribute_at: action, initial_placement: films}
 boundaries:
   - {type: boundary/wall_box, pressure: 100, friction: 0}
 stages:
-  # Step 1, as compact.yaml (which runs it at dt = 4e-6 s): dry, frictionless, servo walls at 100 Pa.
+  # Step 1: the wet assembly from the gas (films, bridges on contact), mu = 0.4, servo at 60 Pa.
   - name: compact
-    set: {interactions.3.mu: 0}
-    until: {equilibrium: {coulomb_cone: false}, max_time: 1.0, on_limit: continue}
-  # Step 2: bridges into every gap within the debonding distance of the compacted packing
-  # (the paper: "homogeneously distributed into all gaps within the debonding distance"),
-  # friction on (mu = 0.4), the servo target drops to 1 Pa (0.6 % of p0 = kappa Rmax/<d>^2 =
-  # 178 Pa): six walls cannot hold "zero pressure" and stay put (docs/protocol.md §5).
-  # Fixed duration 0.1 s, so that the run time is known (the strict `equilibrium` condition
-  # takes seconds of simulated time): the kinetic energy is ~1e-3 of the elastic energy by
-  # then. How far from equilibrium each stage ends is measured and reported, and the chain
-  # with every stage doubled is compared, in docs/reproduction.md.
-  - name: release
+    set: {boundaries.0.pressure: 60}
     actions: [liquid.distribute]
-    set: {boundaries.0.pressure: 1}
+    until: {equilibrium: {coulomb_cone: false}, max_time: 1.5, on_limit: continue}
+  # Step 2: the water into every gap within the debonding distance (equal bridges, the fixed
+  # point), walls to 1 Pa (0.6 % of p0 = 178 Pa: six walls cannot hold zero pressure and stay put).
+  - name: release
+    set: {boundaries.0.pressure: 1, liquid.initial_placement: gaps}
+    actions: [liquid.distribute]
     until: {time: 0.1}
-  # Step 3, the paper's pm ~ 0: the walls are held where the release left them and the wet
-  # packing relaxes inside them for 0.1 s. It creeps (the viscous-regularised Coulomb law
-  # has no tangential spring, so loaded contacts slide until their load relaxes): the wall
-  # pressure rises by a few Pa, still ~0.03 p0. The paper's strict test (every contact inside
-  # the Coulomb cone) is not reached in affordable time; docs/reproduction.md reports the
-  # fraction of contacts outside the cone at the end of each stage.
+  # Step 3, the paper's pm ~ 0: walls held where the release left them.
   - name: hold
     set: {boundaries.0.mode: fixed}
     until: {time: 0.1}
-  # Step 4: the paper's "isotropic stress pm = 100 Pa applied to the wet packing prepared with
-  # pm = 0, then allowed to relax": the walls go back to servo at 100 Pa (the base pressure)
-  # for 0.15 s.
+  # Step 4: 100 Pa applied to the pm ~ 0 wet packing (servo at the base pressure).
   - name: confine
     until: {time: 0.15}
 observers:

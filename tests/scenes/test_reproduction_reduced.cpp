@@ -1,6 +1,7 @@
 // The paper's reproduction in miniature (scenes/richefeu2006/reduced/, docs/reproduction.md): the
-// 1000-sphere chain compact -> wet (release, hold: pm ~ 0) -> confine at 100 Pa, and the dry branch,
-// with shortened wet stages, checked against facts of the paper that fail if the physics breaks.
+// 1000-sphere chain compact (wet assembly) -> wet (release, hold: pm ~ 0) -> confine at 100 Pa, and
+// the dry branch (the pm ~ 0 packing dried and confined), checked against facts of the paper that
+// fail if the physics breaks.
 #include "harness.hpp"
 
 #include <catch2/catch.hpp>
@@ -68,15 +69,14 @@ struct Packing {
 
 TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry packing behave as the paper reports",
           "[reproduction][scenes][slow]") {
-  // The scenes exactly as tools/reproduce --reduced runs them (about a minute of CPU: 0.33 s of
-  // compaction at dt = 4e-6 s, then 0.38 s at 1e-6 s); the bands below also hold with every stage
-  // doubled (measured: docs/reproduction.md, sensitivity).
+  // The scenes exactly as tools/reproduce --reduced runs them (about 3 minutes of CPU: about 1 s
+  // of wet assembly, then 0.35 s of wet stages and 0.15 s of the dry one, all at dt = 1e-6 s).
   // One chain, then plain blocks of checks: a Catch2 SECTION would re-run the chain per section.
   ChainDir dir;
   run_scene(dir, "compact", "");
   run_scene(dir, "wet_unconfined", "compact");
   run_scene(dir, "wet_confined", "wet_unconfined");
-  run_scene(dir, "dry_confined", "compact");
+  run_scene(dir, "dry_confined", "wet_unconfined");
 
   Packing dry(dir.path / "dry_confined" / "results.h5");
   Packing wet0(dir.path / "wet_unconfined" / "results.h5");
@@ -103,18 +103,14 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
     // 3-6 Pa, 0.02-0.03 p0), although each bond carries forces of order f0.
     const double pm = wet0.get("particle_stress/mean_pressure");
     CHECK(std::abs(pm) < 0.1 * p0);
-    // Bonds: wetting puts ~7.3 bridges per particle into the compacted packing (docs/protocol.md);
-    // the paper has z ~ 6.1. A band wide enough for seeds and stage lengths, narrow enough to
-    // fail without bridges (z ~ 4.3, the dry packing).
+    // Bonds: the assembly pressure p_c = 60 Pa is calibrated on the paper's z ~ 6.1 (+-0.3,
+    // docs/protocol.md): measured 6.04-6.05 over seeds 1-2. z+ and z- are predictions, held to
+    // the paper's 2.97 and 3.13 within its +-0.15 plus twice the per-packing standard error
+    // (~1.5/sqrt(1000) = 0.05). Measured: 3.05 / 2.99 (seed 1), 2.88 / 3.17 (seed 2).
     const double z = wet0.get("bonds/z"), zp = wet0.get("bonds/z_plus"), zm = wet0.get("bonds/z_minus");
-    CHECK(z > 5.5);
-    CHECK(z < 9.0);
-    // Both networks are present in comparable numbers (paper: 2.97 / 3.13; the standard error
-    // of a per-particle mean is ~1.5/sqrt(1000) = 0.05, so this band is many sigma wide).
-    CHECK(zp > 2.0);
-    CHECK(zm > 2.0);
-    CHECK(zp / zm > 0.6);
-    CHECK(zp / zm < 1.6);
+    CHECK(z == Approx(6.1).margin(0.4));
+    CHECK(zp == Approx(2.97).margin(0.25));
+    CHECK(zm == Approx(3.13).margin(0.25));
   }
 
   {  // the tensile side is cut off at -f0 and both sides of the force pdf are exponential
@@ -123,18 +119,19 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
     const double lt = wet0.get("force_pdf/largest_tensile");
     CHECK(lt >= -1.01);
     CHECK(lt < -0.9);
-    // P ~ exp(-alpha |fn|/f0) on each side, fitted with error inflated by the misfit: a finite,
-    // positive rate with a small relative error means the side is exponential. Paper: alpha ~ 4.
+    // P ~ exp(-alpha |fn|/f0) on each side, fitted with error inflated by the misfit: a small
+    // relative error means the side is exponential. Paper: alpha ~ 4 (+-0.5); measured 3.58
+    // tensile, 3.18-3.28 compressive, each with a fit error of ~0.2.
     for (const char* side : {"tensile", "compressive"}) {
       const double a = wet0.get(std::string("force_pdf/decay_rate_") + side);
       const double e = wet0.get(std::string("force_pdf/decay_rate_") + side + "_error");
       INFO(side << " alpha = " << a << " +- " << e);
-      CHECK(a > 1.5);
-      CHECK(a < 8.0);
+      CHECK(a == Approx(4.0).margin(1.0));
       CHECK(e < 0.25 * a);
     }
-    // Compressive forces reach beyond f0 even without confinement (paper: up to 2 f0).
-    CHECK(wet0.get("force_pdf/largest_compressive") > 1.0);
+    // Compressive forces reach beyond f0 even without confinement: up to ~2 f0 (paper), measured
+    // 1.63 and 2.09.
+    CHECK(wet0.get("force_pdf/largest_compressive") == Approx(2.0).margin(0.6));
   }
 
   {  // pm ~ 0: two percolating pressure phases, z+(p) and z-(p) cross at p = 0
@@ -156,13 +153,15 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
       CHECK((c[k] > 0 ? zp[k] > zm[k] : zm[k] > zp[k]));
       ++checked;
     }
-    CHECK(checked >= 3);
+    CHECK(checked >= 2);  // the calibrated packing has 2 such bins (seed 1): its pressures are narrower
   }
 
   {  // confinement at 100 Pa turns tensile bonds into compressive ones
     // The servo holds 100 Pa; the moment-tensor pressure follows within a few % once settled.
     CHECK(wet100.get("particle_stress/mean_pressure") == Approx(100).epsilon(0.05));
-    // Paper: z+ 2.97 -> 4.85, z- 3.13 -> 0.85. Here required: both move by > 0.3 (~6 sigma).
+    // Paper: z+ 2.97 -> 4.85, z- 3.13 -> 0.85. Here required: both move by > 0.3 (~6 sigma);
+    // measured 3.05 -> 3.63 and 2.99 -> 2.38: the loose wet packing barely compacts under a
+    // pressure below p0 (docs/reproduction.md says what is left open).
     CHECK(wet100.get("bonds/z_plus") - wet0.get("bonds/z_plus") > 0.3);
     CHECK(wet0.get("bonds/z_minus") - wet100.get("bonds/z_minus") > 0.3);
     CHECK(wet100.get("force_pdf/largest_tensile") >= -1.01);
@@ -173,8 +172,9 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
 
   {  // the dry packing at 100 Pa has no tensile bond and the same pressure
     CHECK(dry.get("particle_stress/mean_pressure") == Approx(100).epsilon(0.03));
-    // Without bridges the only attraction is the damping of a separating overlap: a handful at most.
-    CHECK(dry.get("bonds/z_minus") < 0.01);
+    // Without bridges the only attraction is the damping of a separating overlap: a handful at most
+    // (the dried loose packing collapses to nu ~ 0.6 within the stage; measured 0.00-0.01).
+    CHECK(dry.get("bonds/z_minus") < 0.03);
     // (NaN when there is no tensile bond at all.)
     CHECK_FALSE(dry.get("force_pdf/largest_tensile") < -0.05);
     // Fewer bonds than the wet packing at the same pressure: cohesion holds open contacts.

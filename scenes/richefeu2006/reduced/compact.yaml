@@ -1,35 +1,27 @@
-# The reduced (1000-sphere) version of ../compact.yaml, for CI (tests/scenes/
-# test_reproduction_reduced.cpp) and tools/reproduce --reduced: the same protocol at 1/8 size.
-# The gas compacted dry and frictionless to 100 Pa; the wet (wet_unconfined.yaml, wet_confined.yaml)
-# and dry (dry_confined.yaml) packings branch from this state (tools/reproduce resumes them from
-# this run's checkpoint). docs/protocol.md and docs/reproduction.md give the reasons.
+# Richefeu, Radjai & El Youssoufi (2006), step 1: the wet assembly. The 1000-sphere gas, its water
+# placed as films (w m_i / rho_w on each sphere), is compacted by six servo walls at p_c = 60 Pa
+# with Table 1's friction (mu = 0.4); a bridge forms on each new contact. The wet packings
+# (wet_unconfined.yaml, wet_confined.yaml) and the dry one (dry_confined.yaml) all come from this
+# run (tools/reproduce resumes them from its checkpoint, through wet_unconfined).
 #
 # Fixed by the paper (Table 1 and Sec. 2): N = 8000 (this file: 1000), d = 1, 1.5, 2 mm in equal
 # numbers, glass 2700 kg/m^3, kn = 1000 N/m, alpha_n = 0.8, gamma_t = 1 N s/m, mu = 0.4,
-# kappa = 0.4 N/m (theta = 0), w = 0.007, water 1000 kg/m^3, six rigid frictionless walls, no gravity.
-# Open choices made here (the paper does not give them):
-#  - gas: random placement at solid fraction 0.23 in a 21.1 mm cube (1000 x 2.16 mm^3 / 0.23),
-#    below the stalling of random placement, far from jamming;
-#  - compaction: dry, mu = 0 for this stage only (densest reproducible isotropic state, and no
-#    spinning rattlers), servo walls at 100 Pa (the paper's confining pressure, so the wet and
-#    the dry packings share it), wall mass = a layer one mean diameter thick (default),
-#    damping ratio 0.05, max speed 0.1 m/s (docs/protocol.md §2-3);
-#  - time step 4e-6 s in THIS run only, instead of Table 1's 1e-6 s: the stage is dry and
-#    frictionless, so the only bounds are the contact ones that `granframe check` prints:
-#    stability 2/w0 (sqrt(1+a^2) - a) = 2.56e-5 s, accuracy 20 steps per contact duration of
-#    two 1 mm spheres = 4.18e-6 s. Every later stage runs at Table 1's 1e-6 s (the scenes that
-#    resume from this run set their own dt). docs/reproduction.md measures what it changes;
-#  - end of compaction: kinetic/elastic energy < 1e-4 and unbalanced force < 1e-3 of the mean
-#    contact force (the `equilibrium` condition without the Coulomb test: mu = 0 here), or
-#    1 s of compaction if that comes first (`on_limit: continue`: the chain goes on from the
-#    state at 1 s, with a warning and /stages_at_limit/compact in results.h5). The 1000-sphere
-#    packing meets the condition after ~0.33 s; the 8000-sphere one never does: frictionless and
-#    marginally jammed, it keeps rearranging in small avalanches (measured over 2 s at 4e-6 s:
-#    kinetic/elastic energy 0.006-0.03 from 0.8 s on, z = 4.78 at 1 s and at 2 s, box volume
-#    0.095 % smaller at 2 s than at 1 s; with the walls then held fixed it still did not settle
-#    within 0.18 s). docs/reproduction.md reports the state each compaction ended in.
-# The component list (laws, liquid, walls, observers, one condition) is the same in the four
-# scenes: a checkpoint can only be resumed by a scene with the same components.
+# kappa = 0.4 N/m (theta = 0), w = 0.007, water 1000 kg/m^3, dt = 1e-6 s, six rigid frictionless
+# walls, no gravity. Open choices (docs/protocol.md, "The protocol study"):
+#  - gas: random placement at solid fraction 0.23 in a 21.1 mm cube;
+#  - the assembly is wet from the start (liquid as films, bridges formed on contact), at the
+#    paper's friction, under servo walls at p_c = 60 Pa: p_c is the one calibrated knob, chosen so
+#    that z ~ 6 at pm ~ 0 (the one number the paper gives about its preparation); 1, 10, 30, 100 Pa
+#    give z = 5.1, 5.4, 5.8, 6.3 (1000 spheres);
+#  - then the paper's "liquid bonds homogeneously distributed into all gaps within the debonding
+#    distance": the water is redistributed in equal bridges over every such gap (the fixed point of
+#    docs/laws.md) as the walls release to 1 Pa;
+#  - pm ~ 0 is held by fixing the walls where the release left them;
+#  - stage lengths: the assembly ends at rest (kinetic/elastic energy and unbalanced force, without
+#    the Coulomb test) or after 1.5 s (on_limit: continue); the wet stages have fixed lengths, and
+#    docs/reproduction.md measures how far from the paper's equilibrium each ends.
+# The component list is the same in the four scenes: a checkpoint can only be resumed by a scene
+# with the same components.
 granframe: 1
 name: richefeu2006-reduced-compact
 seed: 1
@@ -43,21 +35,23 @@ particles:
     material: glass
     region: {box: [[0, 0, 0], [0.0211, 0.0211, 0.0211]]}
 domain: {box: [[0, 0, 0], [0.0211, 0.0211, 0.0211]]}
-integrator: {type: velocity_verlet, dt: 4.0e-6}
+integrator: {type: velocity_verlet, dt: 1.0e-6}   # Table 1
 interactions:
   - {type: elastic/linear, kn: 1000}
   - {type: damping/normal_viscous, alpha_n: 0.8}
-  # walls: false — the paper's walls carry no bridges.
+  # walls: false: the paper's walls carry no bridges.
   - {type: capillary/richefeu, kappa: 0.4, contact_angle: 0, lambda_c: 0.9, walls: false}
   - {type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4}
-# Listed for the scenes that resume from this one; never distributed here: this packing is dry.
-liquid: {type: liquid/homogeneous, water_content: 0.007, density: 1000, distribute_at: action}
+# Placed as films by the assembly's action; the release stage redistributes it into the gaps.
+liquid: {type: liquid/homogeneous, water_content: 0.007, density: 1000, distribute_at: action, initial_placement: films}
 boundaries:
   - {type: boundary/wall_box, pressure: 100, friction: 0}
 stages:
+  # Step 1: the wet assembly from the gas (films, bridges on contact), mu = 0.4, servo at 60 Pa.
   - name: compact
-    set: {interactions.3.mu: 0}
-    until: {equilibrium: {coulomb_cone: false}, max_time: 1.0, on_limit: continue}
+    set: {boundaries.0.pressure: 60}
+    actions: [liquid.distribute]
+    until: {equilibrium: {coulomb_cone: false}, max_time: 1.5, on_limit: continue}
 observers:
   - {type: snapshot, at: stage_end}
   - {type: liquid, at: stage_end}
