@@ -42,10 +42,10 @@ boundaries:
 stages:
   # Dry compaction of the gas by the servo walls (protocols set its friction and pressure; these
   # are those of dry_low_then_wet at 3 Pa). At a few Pa the kinetic-energy test is not met (the
-  # elastic energy is tiny and the packing creeps), so the 2 s limit ends it.
+  # elastic energy is tiny and the packing creeps), so the 1.5 s limit ends it.
   - name: compact
     set: {interactions.friction/viscous_coulomb.mu: 0.4, boundaries.0.pressure: 3}
-    until: {equilibrium: {coulomb_cone: false}, max_time: 2.0, on_limit: continue}
+    until: {equilibrium: {coulomb_cone: false}, max_time: 1.5, on_limit: continue}
   # Wetting, then the servo target drops to 1 Pa (six walls cannot hold zero pressure and stay
   # put: docs/protocol.md §5).
   - name: release
