@@ -146,7 +146,9 @@ class Header(unittest.TestCase):
             # Rewriting the document is what the tool does: the tree stays clean.
             write(doc, "b\n")
             self.assertNotIn("uncommitted", self.header(repo, (doc,)))
-            self.assertIn("commit {} (with uncommitted changes)".format(sha), self.header(repo))
+            # Nor does any other change under docs/ (what the tools write): it changes no run.
+            write(os.path.join(repo, "docs", "figure.txt"), "b\n")
+            self.assertNotIn("uncommitted", self.header(repo))
             write(os.path.join(repo, "source.txt"), "b\n")
             self.assertIn("commit {} (with uncommitted changes)".format(sha), self.header(repo, (doc,)))
 
