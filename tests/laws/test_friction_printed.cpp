@@ -101,7 +101,7 @@ TEST_CASE("steady sliding through 2, 4 and 8 frictional contacts is F / sum(gamm
           "[laws][friction][printed]") {
   // Each contact's force is gamma_t vt at steady sliding (the Coulomb cap mu kn overlap =
   // 4e-4 N is far above it), so m g = contacts gamma_t v. The translational relaxation time
-  // m / (contacts gamma_t) is 0.2-1.4 us for a 1 mm sphere and up to 5.7 us for a 2 mm one:
+  // m / (contacts gamma_t) is 0.2e-6 to 1.4e-6 s for a 1 mm sphere, up to 5.7e-6 s for 2 mm:
   // 2000 steps of 1e-6 s are hundreds of them. Not many more: a sphere leaving a ring of fixed
   // spheres along x is pushed on by their repulsion, which tilts as it goes (+3 % of the
   // friction after 20 000 steps for the 1 mm sphere, +0.3 % after 2000).

@@ -14,22 +14,11 @@
 #include <random>
 
 using namespace granframe;
+using testing::films;
+using testing::liquid_series;
 
 namespace {
 
-class Capture final : public SeriesSink {
- public:
-  std::map<std::string, double> v;
-  void put(const std::string& name, double value) override { v[name] = value; }
-};
-
-std::map<std::string, double> liquid_series(Simulation& sim) {
-  Capture c;
-  sim.component("liquid")->series(sim.context(), c);
-  return c.v;
-}
-
-std::span<double> films(Simulation& sim) { return sim.particles().field(sim.particles().find_field("film_volume")); }
 std::span<double> bridges(Simulation& sim) { return sim.pairs().state(sim.pairs().find_state("bridge_volume")); }
 
 double bridge_between(Simulation& sim, GlobalId a, GlobalId b) {

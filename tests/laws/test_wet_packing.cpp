@@ -13,6 +13,7 @@
 #include <random>
 
 using namespace granframe;
+using testing::liquid_series;
 
 namespace {
 
@@ -50,18 +51,6 @@ liquid: {{type: liquid/homogeneous, water_content: {w}}}
 run: {{steps: 1}}
 )", fmt::arg("particles", particles), fmt::arg("lx", 0.0009 * kNx), fmt::arg("ly", 0.001 * kNy),
                      fmt::arg("lz", 0.001 * kNz), fmt::arg("law", law), fmt::arg("w", kWater));
-}
-
-class Capture final : public SeriesSink {
- public:
-  std::map<std::string, double> v;
-  void put(const std::string& name, double value) override { v[name] = value; }
-};
-
-std::map<std::string, double> liquid_series(Simulation& sim) {
-  Capture c;
-  sim.component("liquid")->series(sim.context(), c);
-  return c.v;
 }
 
 double total_mass(Simulation& sim) {

@@ -6,7 +6,10 @@
 
 #include <spdlog/sinks/null_sink.h>
 
+#include <map>
 #include <memory>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -59,5 +62,20 @@ inline std::vector<std::string> scene_errors(const std::string& yaml, const std:
   }
   return {};
 }
+
+// A component's series values of the current step, by name (what it would write to /series/).
+inline std::map<std::string, double> series_values(Simulation& sim, const std::string& component) {
+  struct Capture final : SeriesSink {
+    std::map<std::string, double> v;
+    void put(const std::string& name, double value) override { v[name] = value; }
+  } c;
+  Component* k = sim.component(component);
+  if (!k) throw std::runtime_error("no component '" + component + "' in the scene");
+  k->series(sim.context(), c);
+  return c.v;
+}
+inline std::map<std::string, double> liquid_series(Simulation& sim) { return series_values(sim, "liquid"); }
+// Each sphere's film of liquid (the liquid's particle field).
+inline std::span<double> films(Simulation& sim) { return sim.particles().field(sim.particles().find_field("film_volume")); }
 
 }  // namespace granframe::testing

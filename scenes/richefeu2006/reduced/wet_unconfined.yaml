@@ -10,8 +10,8 @@
 #  - gas: random placement at solid fraction 0.23 in a 21.1 mm cube;
 #  - the assembly is wet from the start (liquid as films, bridges formed on contact), at the
 #    paper's friction, under servo walls at p_c = 60 Pa: p_c is the one calibrated knob, chosen so
-#    that z ~ 6 at pm ~ 0 (the one number the paper gives about its preparation); 1, 10, 30, 100 Pa
-#    give z = 5.1, 5.4, 5.8, 6.3 (1000 spheres);
+#    that z ~ 6 at pm ~ 0 (the one number the paper gives about its preparation); 10, 30, 60, 100 Pa
+#    give z = 5.44, 5.80, 6.07, 6.32 (1000 spheres, tools/protocol_study);
 #  - then the paper's "liquid bonds homogeneously distributed into all gaps within the debonding
 #    distance": the water is redistributed in equal bridges over every such gap (the fixed point of
 #    docs/laws.md) as the walls release to 1 Pa;
