@@ -244,10 +244,19 @@ void Simulation::load_checkpoint_state(const std::string& path) {
   read_table(root.open_group("contacts/walls"), wall_contacts_, particles_, path);
   h5::Group comp = root.open_group("components");
   const auto names = comp.children();
-  if (names.size() != owned_.size())
-    throw UsageError(fmt::format("--resume {}: the checkpoint has {} components, the scene {}: resume with the scene that wrote it",
+  // A scene may append stages after the checkpoint's: their stop conditions are the last
+  // components and start fresh. Every other component must match the checkpoint's, in order.
+  std::size_t fresh_from = owned_.size();
+  for (std::size_t s = conditions_.size(); s-- > resume_stage_ + 1;) {
+    if (!conditions_[s]) continue;
+    if (fresh_from == 0 || owned_[fresh_from - 1].get() != conditions_[s]) break;
+    --fresh_from;
+  }
+  if (names.size() > owned_.size() || names.size() < fresh_from)
+    throw UsageError(fmt::format("--resume {}: the checkpoint has {} components, the scene {}: resume with the scene that "
+                                 "wrote it (or one that only adds stages after the checkpoint's stage)",
                                  path, names.size(), owned_.size()));
-  for (std::size_t k = 0; k < owned_.size(); ++k) {
+  for (std::size_t k = 0; k < names.size(); ++k) {
     const std::string name = fmt::format("{:03d}", k);
     const std::string type = comp.dataset_attr_string(name, "type");
     if (type != owned_[k]->type())

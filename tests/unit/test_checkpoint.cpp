@@ -91,3 +91,32 @@ TEST_CASE("resuming from a file that is not a checkpoint is a clear usage error"
   CHECK_THROWS_WITH(testing::make_sim(kScene, {}, o), Catch::Contains("not a granframe checkpoint"));
   fs::remove(bad);
 }
+
+TEST_CASE("a checkpoint resumes in a scene that appends stages with their own stop conditions", "[checkpoint]") {
+  const fs::path dir = fs::temp_directory_path() / "granframe_ckpt_append";
+  fs::remove_all(dir);
+  int status = -1;
+  run_scene(dir, -1, "", &status);
+  REQUIRE(status == kExitOk);
+  const std::string checkpoint = (dir / "checkpoint.h5").string();
+  REQUIRE(fs::exists(checkpoint));
+  // The third stage's condition is a component the checkpoint does not have: it starts fresh.
+  const std::string appended = std::string(kScene) +
+      "  - {name: third, until: {equilibrium: {kinetic_energy: 1.0e-30}, max_time: 1.0e-4, on_limit: continue}}\n";
+  RunOptions o;
+  o.output_dir = (dir / "appended").string();
+  o.resume = checkpoint;
+  auto t = testing::make_sim(appended, {}, o);
+  CHECK((*t)->run() == kExitOk);
+  CHECK((*t)->context().step == 1000 + 100);  // 0.1 ms at the base dt (a stage's set ends with it)
+
+  // A condition on a stage the checkpoint has already entered is not an appended stage.
+  std::string changed = kScene;
+  const std::string second = "until: {steps: 600}";
+  changed.replace(changed.find(second), second.size(), "until: {equilibrium: {}, max_time: 1.0}");
+  RunOptions o2;
+  o2.output_dir = (dir / "changed").string();
+  o2.resume = checkpoint;
+  CHECK_THROWS_WITH(testing::make_sim(changed, {}, o2), Catch::Contains("only adds stages after the checkpoint's stage"));
+  fs::remove_all(dir);
+}
