@@ -230,6 +230,17 @@ Vec3 centre_to_centre(const ContactTable& t, std::size_t c, const ParticleStore&
   return (p.radius[t.i[c]] + p.radius[t.j[c]] + t.gap[c]) * t.normal[c];
 }
 
+void add_moment(std::vector<Mat3>& moment, const ContactTable& t, std::size_t c, const Vec3& f_i, const ParticleStore& p,
+                ContactPoint cp) {
+  const std::size_t n = moment.size();
+  if (static_cast<std::size_t>(t.i[c]) < n) moment[t.i[c]] += f_i * branch_i(t, c, p, cp).transpose();
+  if (!t.walls() && static_cast<std::size_t>(t.j[c]) < n) moment[t.j[c]] -= f_i * branch_j(t, c, p, cp).transpose();
+}
+
+double particle_volume(double radius, double packing_fraction) {
+  return 4.0 / 3.0 * std::numbers::pi * std::pow(radius, 3) / packing_fraction;
+}
+
 StressField particle_stresses(const Context& ctx, const StressSettings& s) {
   const auto& p = ctx.particles;
   const std::size_t n = p.owned();
@@ -240,11 +251,7 @@ StressField particle_stresses(const Context& ctx, const StressSettings& s) {
       const double fn = t.normal_force(c);
       if (fn == 0.0 && t.ft[c].isZero(0.0)) continue;
       // The force on i, exactly as the kernel applies it (assemble_forces).
-      const Vec3 f_i = -fn * t.normal[c] + t.ft[c];
-      const std::size_t i = t.i[c];
-      if (i < n) out.moment[i] += f_i * branch_i(t, c, p, s.contact_point).transpose();
-      if (!t.walls() && static_cast<std::size_t>(t.j[c]) < n)
-        out.moment[t.j[c]] -= f_i * branch_j(t, c, p, s.contact_point).transpose();
+      add_moment(out.moment, t, c, -fn * t.normal[c] + t.ft[c], p, s.contact_point);
     }
   };
   accumulate(ctx.pairs);
@@ -261,8 +268,7 @@ StressField particle_stresses(const Context& ctx, const StressSettings& s) {
   Mat3 total = Mat3::Zero();
   double psum = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    // V_i = pi d^3 / (6 nu): the particle's share of the box, solid plus pores (paper eq. 10).
-    const double vi = 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[i], 3) / out.packing_fraction;
+    const double vi = particle_volume(p.radius[i], out.packing_fraction);
     out.stress[i] = out.packing_fraction > 0 ? Mat3(out.moment[i] / vi) : Mat3::Zero();
     out.pressure[i] = -out.stress[i].trace() / 3.0;
     total += out.moment[i];

@@ -95,6 +95,11 @@ struct StressField {
   Vec3 wall_normal_stress = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());  // Pa
 };
 StressField particle_stresses(const Context& ctx, const StressSettings& s);
+// Adds the moment of f_i (the force on i at contact c of t; -f_i on j) to both particles' M.
+void add_moment(std::vector<Mat3>& moment, const ContactTable& t, std::size_t c, const Vec3& f_i, const ParticleStore& p,
+                ContactPoint cp);
+// V_i = pi d_i^3 / (6 nu): the particle's share of the box, solid plus pores (paper eq. 10).
+double particle_volume(double radius, double packing_fraction);
 
 // --- histograms and fits -------------------------------------------------------------------------
 // Bins of equal width with an edge at 0, so that negative and positive values never share a

@@ -12,4 +12,5 @@ GRANFRAME_PLUGIN("analysis", "0.1.0", [](granframe::Registry& r) {
   r.add<PartialPressureObserver>("partial_pressure", Kind::observer);
   r.add<PhasesObserver>("phases", Kind::observer);
   r.add<SliceObserver>("slice", Kind::observer);
+  r.add<SelfStressObserver>("self_stress", Kind::observer);
 })

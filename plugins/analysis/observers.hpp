@@ -2,6 +2,7 @@
 // forces, connectivity, particle stresses and their spatial organisation (docs/analysis.md).
 #pragma once
 #include "analysis.hpp"
+#include "self_stress.hpp"
 
 namespace granframe::analysis {
 
@@ -106,6 +107,23 @@ class SliceObserver final : public Observer {
   ScaleSettings scale_;
   int axis_ = 1;
   std::optional<double> position_, thickness_;
+};
+
+// The contact forces split into a load-carrying part and a self-equilibrated part, with the
+// statistics of each (the question the paper's Sec. 7 leaves open).
+class SelfStressObserver final : public Observer {
+ public:
+  static void declare(Declaration& d);
+  void configure(const Params& p) override;
+  void observe(Context& ctx, ObserverOutput& out) override;
+
+ private:
+  SplitSettings split_;
+  StressSettings stress_;
+  ScaleSettings scale_;
+  double zero_force_ = 0.0;
+  double bin_width_ = 0.1, pressure_bin_width_ = 0.1;
+  std::int64_t kmax_ = 0;
 };
 
 }  // namespace granframe::analysis
