@@ -16,6 +16,8 @@ Timing only: nothing here is a test. Run it on a quiet machine.
 import argparse, os, platform, re, shutil, statistics, subprocess, sys, tempfile, time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+# RESULTS.md from this heading on is not this script's: it keeps it when it rewrites the file.
+KEPT_HEADING = "## Measured by other commands"
 ROOT = os.path.dirname(HERE)
 
 
@@ -554,7 +556,14 @@ def main():
             lines += ["", "![time per particle-step against N](scaling.png)"]
         except ImportError:
             lines += ["", "(matplotlib not available to this interpreter: no plot; use /usr/bin/python3)"]
-    open(os.path.join(HERE, "RESULTS.md"), "w").write("\n".join(lines) + "\n")
+    # Sections measured by other commands (each names its own) are kept as they are.
+    results = os.path.join(HERE, "RESULTS.md")
+    kept = ""
+    if os.path.exists(results):
+        old = open(results).read()
+        at = old.find("\n" + KEPT_HEADING)
+        kept = old[at:] if at >= 0 else ""
+    open(results, "w").write("\n".join(lines) + "\n" + kept)
     print("\n".join(lines))
     shutil.rmtree(work, ignore_errors=True)
 

@@ -77,6 +77,7 @@ SelfStressSplit split_self_stress(const Context& ctx, const SplitSettings& s) {
     bj[k] = force_and_torque(granframe::branch_j(p.radius[j], t.gap[c], nrm), -1.0, inv_l);
     double wn = 1.0;
     if (s.weight == SplitWeight::reduced_radius) wn = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]) * inv_l;
+    if (t.gap[c] > 0) wn *= s.gap_weight;
     const Mat3 nn = nrm * nrm.transpose();
     w[k] = wn * (nn + s.tangential_weight * (Mat3::Identity() - nn));
     out.force[k] = -t.normal_force(c) * nrm + t.ft[c];

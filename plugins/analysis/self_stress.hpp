@@ -10,6 +10,7 @@ enum class SplitWeight { uniform, reduced_radius };
 struct SplitSettings {
   SplitWeight weight = SplitWeight::uniform;
   double tangential_weight = 1.0;  // kt / kn of the norm
+  double gap_weight = 1.0;         // w_c of a contact across a gap (a bridge without overlap), relative
   double tolerance = 1e-10;        // conjugate gradient: |A lambda - r| <= tolerance |r|
   std::int64_t max_iterations = 0; // 0: 10 x the number of equations
 };

@@ -38,6 +38,9 @@ void SelfStressObserver::declare(Declaration& d) {
       "uniform kn (the paper's linear law) or kn proportional to the reduced radius Ri Rj / (Ri + Rj)");
   d.real("tangential_weight").unit("-").positive().def(1.0).doc(
       "kt / kn of the norm: the weight of the tangential force components relative to the normal one");
+  d.real("gap_weight").unit("-").positive().def(1.0).doc(
+      "factor on the weight of a contact across a gap (a capillary bridge without overlap, which has no spring): "
+      "below 1 the load part avoids the bridges");
   d.real("tolerance").unit("-").positive().max(1e-2).def(1e-10).doc(
       "conjugate gradients stop when |B W B^T lambda - B f| <= tolerance |B f|");
   d.integer("max_iterations").min(0).def(std::int64_t(0)).doc(
@@ -57,6 +60,7 @@ void SelfStressObserver::declare(Declaration& d) {
 void SelfStressObserver::configure(const Params& p) {
   split_.weight = p.string("weight") == "reduced_radius" ? SplitWeight::reduced_radius : SplitWeight::uniform;
   split_.tangential_weight = p.real("tangential_weight");
+  split_.gap_weight = p.real("gap_weight");
   split_.tolerance = p.real("tolerance");
   split_.max_iterations = p.integer("max_iterations");
   stress_ = stress_settings(p);
@@ -124,6 +128,7 @@ void SelfStressObserver::observe(Context& ctx, ObserverOutput& out) {
   tag(out, ctx, "self_stress");
   out.attribute("weight", split_.weight == SplitWeight::uniform ? "uniform" : "reduced_radius");
   out.attribute("tangential_weight", split_.tangential_weight);
+  out.attribute("gap_weight", split_.gap_weight);
   out.attribute("tolerance", split_.tolerance);
   out.attribute("solver", "conjugate gradients on B W B^T (torques / length_scale), residual measured on B f_load");
   out.attribute("contact_point", to_string(stress_.contact_point));

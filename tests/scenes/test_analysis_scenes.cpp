@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <numbers>
 #include <random>
 
@@ -63,6 +65,7 @@ const char* kObservers = R"(observers:
   - {type: partial_pressure, at: end}
   - {type: phases, at: end}
   - {type: slice, at: end}
+  - {type: self_stress, at: end}
 )";
 
 // n^3 spheres on a jittered cubic lattice of spacing a, radii uniform in [rmin, rmax]: many overlaps.
@@ -77,6 +80,23 @@ std::string jittered_lattice(int n, double a, double rmin, double rmax, double j
         s += fmt::format("  - add: {{position: [{:.17g}, {:.17g}, {:.17g}], radius: {:.17g}}}\n", p[0], p[1], p[2], r(rng));
       }
   return s;
+}
+
+// 125 spheres on a jittered cubic lattice, periodic, each overlapping its six axis neighbours,
+// with friction: 3 force components on ~3 contacts per sphere against 6 equations, so the
+// contact forces have a large self-equilibrated part. self_stress and a snapshot at the end.
+std::string hyperstatic_packing() {
+  return std::string(R"(
+granframe: 1
+materials: {glass: {density: 2700}}
+domain: {box: [[0, 0, 0], [0.005, 0.005, 0.005]], periodic: [true, true, true]}
+integrator: {type: velocity_verlet, dt: 1.0e-6}
+interactions:
+  - {type: elastic/linear, kn: 1000}
+  - {type: friction/viscous_coulomb, gamma_t: 1.0, mu: 0.4}
+run: {steps: 20}
+)") + jittered_lattice(5, 0.001, 5.3e-4, 5.7e-4, 2e-5, Vec3::Zero(), 13) +
+         "observers:\n  - {type: self_stress, at: end}\n  - {type: snapshot, at: end}\n";
 }
 
 }  // namespace
@@ -289,7 +309,9 @@ run: {steps: 200}
   auto lo = live.root().open_group("observers"), po = post.root().open_group("observers");
   std::size_t compared = 0;
   for (const auto& name : lo.children()) {
-    if (name == "snapshot") continue;
+    // self_stress's self part is round-off here (a packing without states of self-stress): the
+    // dedicated test below compares it on a hyperstatic packing, to the solver's tolerance.
+    if (name == "snapshot" || name == "self_stress") continue;
     auto lg = lo.open_group(name), pg = po.open_group(name);
     for (const auto& d : lg.children()) {
       if (d.size() == 10 && std::isdigit(static_cast<unsigned char>(d[0]))) continue;  // history subgroups
@@ -306,6 +328,51 @@ run: {steps: 200}
     }
   }
   CHECK(compared > 80);
+}
+
+TEST_CASE("self_stress: the split written by a run and by analyze on its snapshot agree (a hyperstatic packing)",
+          "[analysis][scenes][self_stress]") {
+  TempDir dir("self_stress");
+  const std::string yaml = hyperstatic_packing();
+  run_to_file(yaml, dir);
+  const std::string live_path = (dir.path / "results.h5").string(), post_path = (dir.path / "analyzed.h5").string();
+  {
+    RunOptions ro;
+    ro.write_output = false;
+    auto t = testing::make_sim(yaml, {}, ro, false);
+    auto live = h5::File::open(live_path, false);
+    auto snaps = live.root().open_group("snapshots");
+    auto snap = snaps.open_group(snaps.children().back());
+    (*t)->build_from_snapshot(snap);
+    Results post(post_path);
+    (*t)->analyze(post, {});
+    post.close();
+  }
+  auto live = h5::File::open(live_path, false);
+  auto post = h5::File::open(post_path, false);
+  auto lg = live.root().open_group("observers/self_stress"), pg = post.root().open_group("observers/self_stress");
+  // The fixed names of docs/interface.md.
+  const auto i = lg.read_int64("i"), j = lg.read_int64("j");
+  REQUIRE(i.size() > 250);
+  CHECK(lg.read_int64("id").size() == 125);
+  const auto fl = lg.read_double("force_load"), fs = lg.read_double("force_self");
+  REQUIRE(fl.size() == 3 * i.size());
+  const double share = lg.read_double("self_share")[0];
+  CHECK(share > 0.1);
+  CHECK(lg.read_double("residual")[0] < 1e-9);
+  CHECK(i == pg.read_int64("i"));
+  CHECK(j == pg.read_int64("j"));
+  double scale = 0;
+  for (std::size_t k = 0; k < fl.size(); ++k) scale = std::max(scale, std::abs(fl[k] + fs[k]));
+  for (const char* name : {"force_load", "force_self", "pressure_load", "pressure_self"}) {
+    INFO(name);
+    const auto a = lg.read_double(name), b = pg.read_double(name);
+    REQUIRE(a.size() == b.size());
+    double amax = 0;
+    for (double x : a) amax = std::max(amax, std::abs(x));
+    for (std::size_t k = 0; k < a.size(); ++k) CHECK(b[k] == Approx(a[k]).margin(1e-7 * amax));
+  }
+  CHECK(pg.read_double("self_share")[0] == Approx(share).epsilon(1e-7));
 }
 
 TEST_CASE("tools/plot_results.py makes the figures from a results file", "[analysis][scenes][tools]") {
@@ -338,4 +405,42 @@ run: {steps: 20}
     REQUIRE(fs::exists(png));
     CHECK(fs::file_size(png) > 5000);
   }
+}
+
+TEST_CASE("tools/self_stress_report makes its table and figures from a reproduction's run directory",
+          "[analysis][scenes][tools][self_stress]") {
+  // One run stands for the three states of one seed: the table's self_share must be the one the
+  // observer wrote into the run, and every figure must be made.
+  if (std::system("/usr/bin/python3 -c 'import numpy, h5py, matplotlib' > /dev/null 2>&1") != 0) {
+    WARN("/usr/bin/python3 lacks numpy/h5py/matplotlib: tools/self_stress_report not checked");
+    return;
+  }
+  TempDir dir("report");
+  run_to_file(hyperstatic_packing(), dir);
+  const fs::path runs = dir.path / "runs";
+  for (const char* state : {"wet_unconfined", "wet_confined", "dry_confined"}) {
+    fs::create_directories(runs / "seed-1" / state);
+    fs::copy_file(dir.path / "results.h5", runs / "seed-1" / state / "results.h5");
+  }
+  const fs::path figures = dir.path / "figures", table = dir.path / "table.md";
+  const std::string cmd =
+      fmt::format("{}/tools/self_stress_report {} --granframe {} -o {} --markdown {} > {} 2>&1", GRANFRAME_SOURCE_DIR,
+                  runs.string(), GRANFRAME_EXE, figures.string(), table.string(), (dir.path / "log.txt").string());
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  for (const char* name : {"fn_pdf", "pressure_pdf", "partial_pressure", "by_size", "persistence"}) {
+    INFO(name);
+    const fs::path png = figures / (std::string("self_stress_") + name + ".png");
+    REQUIRE(fs::exists(png));
+    CHECK(fs::file_size(png) > 5000);
+  }
+  std::ifstream in(table);
+  std::stringstream text;
+  text << in.rdbuf();
+  auto f = h5::File::open((dir.path / "results.h5").string(), false);
+  const double share = f.root().open_group("observers/self_stress").read_double("self_share")[0];
+  const std::string cell = fmt::format("| {:.3g} |", share);
+  INFO(text.str());
+  CHECK(text.str().find("self_share = \\|f_self\\| / \\|f\\|, all contacts " + cell) != std::string::npos);
+  // pm = 0 -> 100 Pa: the same run twice, so every contact is kept and fn_self correlates at 1.
+  CHECK(text.str().find("| – | 1; 1; 1; 1 | – |") != std::string::npos);
 }

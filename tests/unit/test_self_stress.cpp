@@ -18,7 +18,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 const char* kObservers = R"(  - {type: self_stress, kappa: 0.4}
-  - {type: self_stress, name: weighted, weight: reduced_radius, tangential_weight: 0.5}
+  - {type: self_stress, name: weighted, weight: reduced_radius, tangential_weight: 0.5, gap_weight: 0.2}
   - {type: particle_stress}
   - {type: partial_pressure, kappa: 0.4}
   - {type: bonds}
@@ -199,7 +199,8 @@ TEST_CASE("self_stress: the parts are orthogonal in the norm minimised (plain wi
     CHECK(l2 + s2 == Approx(f2).epsilon(1e-10));
     CHECK(out.scalar("self_share") == Approx(std::sqrt(s2 / f2)).epsilon(1e-12));
   }
-  // Weights W_c = R*_c (n n^T + 0.5 (I - n n^T)): orthogonal in sum f_load . W^-1 f_self, not plainly.
+  // Weights W_c = R*_c g_c (n n^T + 0.5 (I - n n^T)), g_c = 0.2 for a bridge across a gap:
+  // orthogonal in sum f_load . W^-1 f_self, not plainly.
   {
     const CaptureOutput out = testing::observe(**t, "weighted");
     const Part part = read_part(**t, out);
@@ -207,7 +208,8 @@ TEST_CASE("self_stress: the parts are orthogonal in the norm minimised (plain wi
     for (std::size_t k = 0; k < part.self.size(); ++k) {
       const Index i = part.i[k], j = part.j[k];
       const Vec3 n = (p.position[j] - p.position[i]).normalized();
-      const double rstar = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+      const double gap = (p.position[j] - p.position[i]).norm() - p.radius[i] - p.radius[j];
+      const double rstar = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]) * (gap > 0 ? 0.2 : 1.0);
       const Mat3 winv = (n * n.transpose() + (Mat3::Identity() - n * n.transpose()) / 0.5) / rstar;
       wdot += part.load[k].dot(winv * part.self[k]);
       dot += part.load[k].dot(part.self[k]);
