@@ -82,6 +82,21 @@ std::string jittered_lattice(int n, double a, double rmin, double rmax, double j
   return s;
 }
 
+// What `granframe analyze` does: the scene's state rebuilt from the last snapshot of live_path,
+// its observers run on it, their groups written to post_path.
+void analyze_last_snapshot(const std::string& yaml, const std::string& live_path, const std::string& post_path) {
+  RunOptions ro;
+  ro.write_output = false;
+  auto t = testing::make_sim(yaml, {}, ro, false);
+  auto live = h5::File::open(live_path, false);
+  auto snaps = live.root().open_group("snapshots");
+  auto snap = snaps.open_group(snaps.children().back());
+  (*t)->build_from_snapshot(snap);
+  Results post(post_path);
+  (*t)->analyze(post, {});
+  post.close();
+}
+
 // 125 spheres on a jittered cubic lattice, periodic, each overlapping its six axis neighbours,
 // with friction: 3 force components on ~3 contacts per sphere against 6 equations, so the
 // contact forces have a large self-equilibrated part. self_stress and a snapshot at the end.
@@ -292,18 +307,7 @@ run: {steps: 200}
 )") + jittered_lattice(4, 0.001, 4.2e-4, 5.6e-4, 5e-5, Vec3::Zero(), 11) + kObservers + "  - {type: snapshot, at: end}\n";
   run_to_file(yaml, dir);
   const std::string live_path = (dir.path / "results.h5").string(), post_path = (dir.path / "analyzed.h5").string();
-  {
-    RunOptions ro;
-    ro.write_output = false;
-    auto t = testing::make_sim(yaml, {}, ro, false);
-    auto live = h5::File::open(live_path, false);
-    auto snaps = live.root().open_group("snapshots");
-    auto snap = snaps.open_group(snaps.children().back());
-    (*t)->build_from_snapshot(snap);
-    Results post(post_path);
-    (*t)->analyze(post, {});
-    post.close();
-  }
+  analyze_last_snapshot(yaml, live_path, post_path);
   auto live = h5::File::open(live_path, false);
   auto post = h5::File::open(post_path, false);
   auto lo = live.root().open_group("observers"), po = post.root().open_group("observers");
@@ -336,18 +340,7 @@ TEST_CASE("self_stress: the split written by a run and by analyze on its snapsho
   const std::string yaml = hyperstatic_packing();
   run_to_file(yaml, dir);
   const std::string live_path = (dir.path / "results.h5").string(), post_path = (dir.path / "analyzed.h5").string();
-  {
-    RunOptions ro;
-    ro.write_output = false;
-    auto t = testing::make_sim(yaml, {}, ro, false);
-    auto live = h5::File::open(live_path, false);
-    auto snaps = live.root().open_group("snapshots");
-    auto snap = snaps.open_group(snaps.children().back());
-    (*t)->build_from_snapshot(snap);
-    Results post(post_path);
-    (*t)->analyze(post, {});
-    post.close();
-  }
+  analyze_last_snapshot(yaml, live_path, post_path);
   auto live = h5::File::open(live_path, false);
   auto post = h5::File::open(post_path, false);
   auto lg = live.root().open_group("observers/self_stress"), pg = post.root().open_group("observers/self_stress");
