@@ -10,17 +10,19 @@
 #  - gas: random placement at solid fraction 0.23 in a 42.2 mm cube;
 #  - the assembly is wet from the start (liquid as films, bridges formed on contact), at the
 #    paper's friction, under servo walls at p_c = 60 Pa: p_c is the one calibrated knob, chosen so
-#    that z ~ 6 at pm ~ 0 (the one number the paper gives about its preparation); 10, 30, 60, 100 Pa
-#    give z = 5.44, 5.80, 6.07, 6.32 (1000 spheres, tools/protocol_study);
+#    that z ~ 6 at pm ~ 0 (the one number the paper gives about its preparation) on the 8000-sphere
+#    set: z = 5.88 at 45 Pa, 6.10 at 60 Pa (seed 1; 1000 spheres: 5.94 at 60 Pa; docs/protocol.md);
 #  - then the paper's "liquid bonds homogeneously distributed into all gaps within the debonding
 #    distance": the water is redistributed in equal bridges over every such gap (the fixed point of
 #    docs/laws.md) as the walls release to 1 Pa;
 #  - pm ~ 0 is held by fixing the walls where the release left them;
-#  - stage lengths: the assembly ends at rest (kinetic/elastic energy and unbalanced force, without
-#    the Coulomb test) or after 1.5 s (on_limit: continue); the wet stages have fixed lengths, and
-#    docs/reproduction.md measures how far from the paper's equilibrium each ends.
-# The component list is the same in the four scenes: a checkpoint can only be resumed by a scene
-# with the same components.
+#  - stage lengths: the assembly lasts 0.3 s (the servo holds p_c from 0.1 s on; the packing then
+#    creeps, so the length belongs to the calibrated preparation); the wet stages have fixed
+#    lengths: under the paper's friction law the packings creep and never pass the paper's
+#    Coulomb test (docs/protocol.md measures the creep and shows the statistics do not depend on
+#    the lengths), and docs/reproduction.md measures how far from equilibrium each stage ends.
+# The component list is the same in the four scenes: a checkpoint is resumed by a scene with the
+# same components (stages may be appended after the checkpoint's).
 granframe: 1
 name: richefeu2006-dry-confined
 seed: 1
@@ -50,7 +52,7 @@ stages:
   - name: compact
     set: {boundaries.0.pressure: 60}
     actions: [liquid.distribute]
-    until: {equilibrium: {coulomb_cone: false}, max_time: 1.5, on_limit: continue}
+    until: {time: 0.3}
   # Step 2: the water into every gap within the debonding distance (equal bridges, the fixed
   # point), walls to 1 Pa (0.6 % of p0 = 178 Pa: six walls cannot hold zero pressure and stay put).
   - name: release

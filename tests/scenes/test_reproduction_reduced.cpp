@@ -103,10 +103,10 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
     // 3-6 Pa, 0.02-0.03 p0), although each bond carries forces of order f0.
     const double pm = wet0.get("particle_stress/mean_pressure");
     CHECK(std::abs(pm) < 0.1 * p0);
-    // Bonds: the assembly pressure p_c = 60 Pa is calibrated on the paper's z ~ 6.1 (+-0.3,
-    // docs/protocol.md): measured 6.04-6.05 over seeds 1-2. z+ and z- are predictions, held to
-    // the paper's 2.97 and 3.13 within its +-0.15 plus twice the per-packing standard error
-    // (~1.5/sqrt(1000) = 0.05). Measured: 3.05 / 2.99 (seed 1), 2.88 / 3.17 (seed 2).
+    // Bonds: the assembly pressure p_c = 60 Pa is calibrated on the paper's z ~ 6.1 (+-0.3) on the
+    // 8000-sphere set (docs/protocol.md); this set has fewer: measured 5.92-6.00 over seeds 1-3.
+    // z+ and z- are predictions, held to the paper's 2.97 and 3.13 within its +-0.15 plus twice
+    // the per-packing standard error (~1.5/sqrt(1000) = 0.05). Measured: 2.92 / 3.02 (seed 1).
     const double z = wet0.get("bonds/z"), zp = wet0.get("bonds/z_plus"), zm = wet0.get("bonds/z_minus");
     CHECK(z == Approx(6.1).margin(0.4));
     CHECK(zp == Approx(2.97).margin(0.25));
@@ -120,8 +120,8 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
     CHECK(lt >= -1.01);
     CHECK(lt < -0.9);
     // P ~ exp(-alpha |fn|/f0) on each side, fitted with error inflated by the misfit: a small
-    // relative error means the side is exponential. Paper: alpha ~ 4 (+-0.5); measured 3.58
-    // tensile, 3.18-3.28 compressive, each with a fit error of ~0.2.
+    // relative error means the side is exponential. Paper: alpha ~ 4 (+-0.5); measured 3.86
+    // +- 0.38 tensile, 3.44 +- 0.15 compressive (seed 1).
     for (const char* side : {"tensile", "compressive"}) {
       const double a = wet0.get(std::string("force_pdf/decay_rate_") + side);
       const double e = wet0.get(std::string("force_pdf/decay_rate_") + side + "_error");
@@ -130,7 +130,7 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
       CHECK(e < 0.25 * a);
     }
     // Compressive forces reach beyond f0 even without confinement: up to ~2 f0 (paper), measured
-    // 1.63 and 2.09.
+    // 1.86-1.90 over seeds 1-3.
     CHECK(wet0.get("force_pdf/largest_compressive") == Approx(2.0).margin(0.6));
   }
 
@@ -160,7 +160,7 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
     // The servo holds 100 Pa; the moment-tensor pressure follows within a few % once settled.
     CHECK(wet100.get("particle_stress/mean_pressure") == Approx(100).epsilon(0.05));
     // Paper: z+ 2.97 -> 4.85, z- 3.13 -> 0.85. Here required: both move by > 0.3 (~6 sigma);
-    // measured 3.05 -> 3.63 and 2.99 -> 2.38: the loose wet packing barely compacts under a
+    // measured 2.92 -> 3.58 and 3.02 -> 2.33 (seed 1): the loose wet packing barely compacts under a
     // pressure below p0 (docs/reproduction.md says what is left open).
     CHECK(wet100.get("bonds/z_plus") - wet0.get("bonds/z_plus") > 0.3);
     CHECK(wet0.get("bonds/z_minus") - wet100.get("bonds/z_minus") > 0.3);
