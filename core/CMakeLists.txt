@@ -1,5 +1,6 @@
-file(GLOB GRANFRAME_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(FILTER GRANFRAME_CORE_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
+# core/src is in rooms by job (docs/architecture.md); the CLI's main.cpp builds the executable.
+file(GLOB_RECURSE GRANFRAME_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(FILTER GRANFRAME_CORE_SOURCES EXCLUDE REGEX ".*/cli/main\\.cpp$")
 
 add_library(granframe_core SHARED ${GRANFRAME_CORE_SOURCES})
 add_library(granframe::core ALIAS granframe_core)
@@ -15,7 +16,8 @@ target_compile_options(granframe_core INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,
 target_link_libraries(granframe_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
   PRIVATE yaml-cpp ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json granframe_openmp ${CMAKE_DL_LIBS})
-target_include_directories(granframe_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
+# Internal headers are named from core/src ("run/simulation.hpp"); they are not part of the SDK.
+target_include_directories(granframe_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(granframe_core PRIVATE ${HDF5_C_DEFINITIONS})
 target_compile_options(granframe_core PRIVATE ${GRANFRAME_WARNINGS})
 if(GRANFRAME_NATIVE)
@@ -29,6 +31,7 @@ string(TIMESTAMP GRANFRAME_BUILD_DATE "%Y-%m-%d" UTC)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/include/granframe/version.hpp @ONLY)
 
-add_executable(granframe ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
+add_executable(granframe ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/main.cpp)
+target_include_directories(granframe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(granframe PRIVATE granframe_core CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp granframe_openmp)
 target_compile_options(granframe PRIVATE ${GRANFRAME_WARNINGS})

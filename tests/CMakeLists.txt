@@ -8,7 +8,10 @@ file(GLOB GRANFRAME_TEST_SOURCES CONFIGURE_DEPENDS
 add_executable(granframe_tests ${GRANFRAME_TEST_SOURCES})
 target_link_libraries(granframe_tests PRIVATE granframe_core Catch2::Catch2 yaml-cpp nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
                       granframe_openmp)  # test_simd runs simd::for_blocks on two threads
-target_include_directories(granframe_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${CMAKE_SOURCE_DIR}/core/src
+# The kernel's internal headers by their own names ("simulation.hpp") and by their rooms' ("run/simulation.hpp").
+set(GRANFRAME_INTERNAL_INCLUDES ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/core/src/run ${CMAKE_SOURCE_DIR}/core/src/scene
+    ${CMAKE_SOURCE_DIR}/core/src/plugins ${CMAKE_SOURCE_DIR}/core/src/io)
+target_include_directories(granframe_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${GRANFRAME_INTERNAL_INCLUDES}
                            ${CMAKE_SOURCE_DIR}/plugins)  # header-only pieces of plugins (capillary/exponential.hpp)
 target_compile_definitions(granframe_tests PRIVATE
   GRANFRAME_SOURCE_DIR="${CMAKE_SOURCE_DIR}" GRANFRAME_BINARY_DIR="${CMAKE_BINARY_DIR}"
@@ -59,7 +62,7 @@ if(GRANFRAME_SANITIZE)
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_generators.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_cli.cpp)
   add_executable(granframe_hostile_tests ${GRANFRAME_HOSTILE_TEST_SOURCES})
   target_link_libraries(granframe_hostile_tests PRIVATE granframe_core Catch2::Catch2 yaml-cpp nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
-  target_include_directories(granframe_hostile_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${CMAKE_SOURCE_DIR}/core/src)
+  target_include_directories(granframe_hostile_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${GRANFRAME_INTERNAL_INCLUDES})
   target_compile_definitions(granframe_hostile_tests PRIVATE
     GRANFRAME_SOURCE_DIR="${CMAKE_SOURCE_DIR}" GRANFRAME_BINARY_DIR="${CMAKE_BINARY_DIR}"
     GRANFRAME_EXE="$<TARGET_FILE:granframe>")

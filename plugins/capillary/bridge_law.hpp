@@ -4,7 +4,7 @@
 #pragma once
 #include <granframe/plugin.hpp>
 #include <granframe/simd.hpp>
-#include <granframe/simd_rows.hpp>
+#include <granframe/detail/simd_rows.hpp>
 
 #include <algorithm>
 #include <bit>

@@ -12,7 +12,7 @@
 // Outside [-708, 709] (underflow to subnormals, overflow) and for NaN, both forms return
 // std::exp's value, so nothing depends on where the range ends.
 #pragma once
-#include <granframe/simd_rows.hpp>
+#include <granframe/detail/simd_rows.hpp>
 
 #include <bit>
 #include <cmath>

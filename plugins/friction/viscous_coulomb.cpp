@@ -3,7 +3,7 @@
 // stays stable when the paper's gamma_t dt / mt exceeds 2 (docs/laws.md).
 #include <granframe/plugin.hpp>
 #include <granframe/simd.hpp>
-#include <granframe/simd_rows.hpp>
+#include <granframe/detail/simd_rows.hpp>
 
 #include <fmt/format.h>
 #include <omp.h>

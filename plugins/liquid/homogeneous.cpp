@@ -4,7 +4,7 @@
 // to the total, which it checks (docs/laws.md).
 #include "liquid.hpp"
 
-#include <granframe/neighbour.hpp>
+#include <granframe/detail/neighbour.hpp>
 #include <granframe/simd.hpp>
 
 #include <fmt/format.h>

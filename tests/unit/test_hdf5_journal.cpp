@@ -6,7 +6,7 @@
 // know they reach the window they guard.
 #include <catch2/catch.hpp>
 
-#include <granframe/hdf5.hpp>
+#include <granframe/detail/hdf5_journal.hpp>
 
 #include <signal.h>
 #include <sys/wait.h>

@@ -1,7 +1,7 @@
 // Unit tests for the cell-list neighbour search: candidate sets against O(N^2) brute force.
 #include <algorithm>
 #include <catch2/catch.hpp>
-#include <granframe/neighbour.hpp>
+#include <granframe/detail/neighbour.hpp>
 #include <granframe/simd.hpp>
 #include <random>
 #include <tuple>

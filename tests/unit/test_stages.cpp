@@ -1,5 +1,6 @@
 // Stages: end conditions, limits (exit 4), set: lasting one stage, observer triggers.
 #include "harness.hpp"
+#include "run/progress.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -132,4 +133,34 @@ stages:
   CHECK((*t)->context().time == Approx(6e-5).epsilon(1e-12));
   CHECK((*t)->context().dt == 1e-6);
   CHECK((*t)->particles().position[0][0] == Approx(0.01 * 6e-5).epsilon(1e-12));
+}
+
+TEST_CASE("the progress line's stage progress comes from the stage's end, else from its limit", "[stages][progress]") {
+  StageInfo info{"s", 0, 1.0, 1000};
+  StageSpec timed;
+  timed.time = 0.5;
+  // 0.1 s into a 0.5 s stage at dt = 1e-3 s: a fifth done, 400 steps left.
+  auto p = stage_progress(timed, info, 1100, 1.1, 1e-3);
+  CHECK(p.fraction == Approx(0.2));
+  CHECK(p.steps_left == Approx(400));
+  CHECK_FALSE(p.bounded_by_limit);
+  StageSpec counted;
+  counted.steps = 400;
+  counted.max_time = 10;  // a limit does not bound a stage with an end of its own
+  p = stage_progress(counted, info, 1100, 1.1, 1e-3);
+  CHECK(p.fraction == Approx(0.25));
+  CHECK(p.steps_left == Approx(300));
+  CHECK_FALSE(p.bounded_by_limit);
+  StageSpec waiting;  // a condition with a limit: at most this far, at most this long
+  waiting.condition = ComponentSpec{};
+  waiting.max_steps = 1000;
+  p = stage_progress(waiting, info, 1100, 1.1, 1e-3);
+  CHECK(p.fraction == Approx(0.1));
+  CHECK(p.steps_left == Approx(900));
+  CHECK(p.bounded_by_limit);
+  StageSpec open;  // a condition without a limit: unknown
+  open.condition = ComponentSpec{};
+  p = stage_progress(open, info, 1100, 1.1, 1e-3);
+  CHECK(p.fraction < 0);
+  CHECK(p.steps_left < 0);
 }

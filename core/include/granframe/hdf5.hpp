@@ -138,25 +138,6 @@ class File {
   std::string path_;
 };
 
-// A file written with Journal::undo whose writer was killed: puts back the bytes its interrupted
-// flush overwrote (from PATH.journal), which gives the file of its last complete flush, and
-// removes the journal. Nothing to do without a journal. Throws if the writer is still running
-// (it holds the journal's lock).
-struct RollBack {
-  std::size_t records = 0;
-  std::uint64_t bytes = 0;
-};
-RollBack roll_back_interrupted_flush(const std::string& path);
-
-// Fault injection for the crash tests: the process SIGKILLs itself instead of making its
-// (n+1)-th write through the journaling driver from now (journal records and file writes alike).
-namespace testing {
-void kill_after_writes(long n);
-long write_count();  // writes the journaling driver has made in this process
-// Off: the driver writes as HDF5's own sec2 would, with no journal records (the tests' control).
-void save_records(bool on);
-}  // namespace testing
-
 // Errors from HDF5 are thrown as std::runtime_error naming the file, the object and the call;
 // the library's own error stack printing is silenced once, at first use.
 void silence_library_errors();

@@ -39,7 +39,7 @@ void ContactTable::resize(std::size_t n) {
 
 void ContactTable::rebuild(std::span<const PairCandidate> candidates,
                            const ParticleStore& particles) {
-  thread_rows.clear();  // the rows change: the kernel splits them again (Simulation::plan_assembly)
+  thread_rows.clear();  // the rows change: the kernel splits them again (PairPipeline::plan)
   ++generation_;
   // A pair is matched by its key (ki < kj). Keys and local indices are in one-to-one
   // correspondence now, so both the candidates (oriented by key) and the old rows (their keys

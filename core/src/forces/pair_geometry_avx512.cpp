@@ -1,13 +1,13 @@
 // The pair geometry at AVX-512 (pair_geometry.hpp). Compiled for the baseline like the rest of
 // the kernel; only these functions carry the AVX-512 target, and the kernel calls them only
 // where the CPU has it (simd::level()).
-#include "pair_geometry.hpp"
+#include "forces/pair_geometry.hpp"
 
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
-#include <granframe/simd_rows.hpp>
+#include <granframe/detail/simd_rows.hpp>
 
 namespace granframe::pair_geometry {
 

@@ -1,5 +1,5 @@
 // Checkpoints (write, resume) and the snapshot-to-state path of `granframe analyze`.
-#include "simulation.hpp"
+#include "run/simulation.hpp"
 
 #include <granframe/snapshot.hpp>
 #include <granframe/version.hpp>
@@ -198,7 +198,7 @@ void Simulation::write_checkpoint(const std::string& path) {
       comp.set_dataset_attr(name, "type", owned_[k]->type());
     }
     std::vector<double> next_times;
-    for (auto& o : observers_) next_times.push_back(o.next_time);
+    for (auto& o : observers_) next_times.push_back(o.trigger.next_time());
     root.write("observer_next_time", std::span<const double>(next_times), {next_times.size()});
     f.close();
   }
@@ -265,7 +265,7 @@ void Simulation::load_checkpoint_state(const std::string& path) {
     owned_[k]->load_state(state);
   }
   const auto next_times = root.read_double("observer_next_time");
-  for (std::size_t k = 0; k < observers_.size() && k < next_times.size(); ++k) observers_[k].next_time = next_times[k];
+  for (std::size_t k = 0; k < observers_.size() && k < next_times.size(); ++k) observers_[k].trigger.set_next_time(next_times[k]);
   log_->info("resumed from {} at step {} (t = {:g} s), stage '{}'", path, ctx_->step, ctx_->time, stage_.name);
 }
 

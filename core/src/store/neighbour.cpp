@@ -1,9 +1,9 @@
 // Neighbour search: counting-sorted cell list with a Verlet skin, periodic images by shift.
 #include <algorithm>
 #include <cmath>
-#include <granframe/neighbour.hpp>
+#include <granframe/detail/neighbour.hpp>
 #include <granframe/simd.hpp>
-#include <granframe/simd_rows.hpp>
+#include <granframe/detail/simd_rows.hpp>
 #include <limits>
 #include <omp.h>
 #include <sstream>

@@ -1,6 +1,6 @@
 // The undo-journal file driver behind File::create / File::open with Journal::undo.
 #pragma once
-#include <granframe/hdf5.hpp>
+#include <granframe/detail/hdf5_journal.hpp>
 
 #include <hdf5.h>
 

@@ -1,7 +1,7 @@
 // The scene: YAML parsed, overrides applied, the needed plugins loaded, every component's
 // parameters validated, and every error collected as file:line:col: path: message.
 #pragma once
-#include "plugin_loader.hpp"
+#include "plugins/plugin_loader.hpp"
 
 #include <granframe/component.hpp>
 #include <granframe/registry.hpp>

@@ -1,8 +1,8 @@
 // The granframe command line: run, check, plugins, analyze, recover, --version (docs/interface.md).
-#include "plugin_loader.hpp"
-#include "scene.hpp"
-#include "results.hpp"
-#include "simulation.hpp"
+#include "plugins/plugin_loader.hpp"
+#include "scene/scene.hpp"
+#include "io/results.hpp"
+#include "run/simulation.hpp"
 
 #include <granframe/version.hpp>
 
@@ -14,6 +14,7 @@
 
 #include <omp.h>
 
+#include <granframe/detail/hdf5_journal.hpp>
 #include <granframe/snapshot.hpp>
 
 #include <csignal>

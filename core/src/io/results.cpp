@@ -1,6 +1,7 @@
 // Results file writing on top of the thin HDF5 wrapper.
-#include "results.hpp"
+#include "io/results.hpp"
 
+#include <granframe/detail/hdf5_journal.hpp>
 #include <granframe/snapshot.hpp>
 
 #include <fmt/format.h>

@@ -1,9 +1,16 @@
 // One simulation: builds components from a validated scene and runs the step loop by stages.
+// The rooms it delegates to: the pair pipeline (forces/), the guards and timers (step/), the
+// triggers and the progress line (run/), the results file (io/).
 #pragma once
-#include "results.hpp"
-#include "scene.hpp"
+#include "forces/pair_pipeline.hpp"
+#include "io/results.hpp"
+#include "run/progress.hpp"
+#include "run/trigger.hpp"
+#include "scene/scene.hpp"
+#include "step/guards.hpp"
+#include "step/timers.hpp"
 
-#include <granframe/neighbour.hpp>
+#include <granframe/detail/neighbour.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -32,30 +39,6 @@ struct RunOptions {
 
 // Exit statuses of docs/interface.md.
 enum ExitStatus { kExitOk = 0, kExitOther = 1, kExitUsage = 2, kExitUnstable = 3, kExitLimit = 4, kExitInterrupted = 130 };
-
-// Wall time per component and kernel part: printed at the end of a run and stored in
-// /profile, so a user sees where the time goes.
-struct TimerTable {
-  std::vector<std::string> names;
-  std::vector<double> seconds;
-  std::vector<std::int64_t> calls;
-  int slot(const std::string& name) {
-    for (std::size_t k = 0; k < names.size(); ++k) if (names[k] == name) return static_cast<int>(k);
-    names.push_back(name);
-    seconds.push_back(0);
-    calls.push_back(0);
-    return static_cast<int>(names.size()) - 1;
-  }
-  void add(int k, double s) {
-    seconds[k] += s;
-    ++calls[k];
-  }
-  void reset() {
-    std::fill(seconds.begin(), seconds.end(), 0.0);
-    std::fill(calls.begin(), calls.end(), 0);
-  }
-  std::string report(std::int64_t steps, std::size_t particles) const;
-};
 
 class Simulation {
  public:
@@ -110,39 +93,35 @@ class Simulation {
   struct ObserverSlot {
     Observer* observer;
     const ComponentSpec* spec;
-    double next_time = 0;
-    bool event_pending = false;
+    TriggerState trigger;
   };
+  // Construction and set-up (simulation.cpp).
   void make_components();
   void default_box();
-  void load_checkpoint_particles(const std::string& path);
-  void load_checkpoint_state(const std::string& path);
-  void open_results_for_resume();
   void make_component(const ComponentSpec& spec, std::unique_ptr<Component>& out);
   void generate_particles();
   void sort_particles_spatially();
+  // Checkpoints (io/checkpoint.cpp).
+  void load_checkpoint_particles(const std::string& path);
+  void load_checkpoint_state(const std::string& path);
+  void open_results_for_resume();
+  // The phases of a step (step/step.cpp).
   void run_phase(Phase p);
   void neighbour_phase(bool force_rebuild = false);
   void interaction_phase();
   void absorb_laws();
   void plan_force_columns();
-  void compute_geometry(ContactTable& t);
-  void assemble_forces();
-  void scatter_forces();
-  void assemble_wall_forces();
-  void plan_assembly();
   double interaction_range() const;
+  double suggested_dt() const;
+  // Between steps: guards, series, observers, flushes, checkpoints, progress (run/stages.cpp).
+  void after_step();
   void record_series();
   void fire_observers(const std::string& at);
   void fire_observer(ObserverSlot& s);
-  void after_step();
   void progress(bool final = false);
-  void check_guards();
-  void check_contact_stability() const;
-  double suggested_dt() const;
-  double last_guard_kinetic_energy_ = 0, peak_kinetic_energy_ = 0;
-  double lightest_reduced_mass_ = 0;  // of any possible pair: below it no contact can exist
-  void apply_overrides(const std::vector<ParamOverride>& set);
+  // Stages (run/stages.cpp).
+  // `restoring`: the values a stage's `set:` replaced, put back at its end.
+  void apply_overrides(const std::vector<ParamOverride>& set, bool restoring = false);
   ComponentSpec* spec_for(const ParamOverride& o);
   Component* instance_for(const ParamOverride& o);
   int run_stage(std::size_t k);
@@ -168,29 +147,9 @@ class Simulation {
   NeighbourSearch neighbours_;
   std::vector<PairCandidate> candidates_, wall_candidates_;
   double range_ = 0;  // largest law range at this step
-  // Force assembly plan (plan_assembly, at each rebuild of the pair table): thread share k sums
-  // the forces of spheres [share_sphere_[k], share_sphere_[k+1]) over the rows
-  // [share_row_[k], share_row_[k+1]); foreign_row_ lists per sphere (CSR, foreign_start_) the
-  // rows of other shares that name it as j, in table order (empty with one share).
-  std::vector<std::size_t> share_sphere_, share_row_;
-  std::vector<std::uint32_t> foreign_start_;
-  std::vector<std::uint32_t> foreign_row_;
-  // The hand-over: share k's outgoing rows [handover_start_[k], handover_start_[k+1]) of
-  // handover_row_ fill slot handover_slot_ (a position in foreign_row_) of handover_load_
-  // (6 doubles) and handover_active_, each step before the shares sum.
-  std::vector<std::uint32_t> handover_start_, handover_row_, handover_slot_;
-  std::vector<double> handover_load_;
-  std::vector<std::uint8_t> handover_active_;
-  // Ghosts: share k's spheres named by other shares' rows, ghost_sphere_[ghost_start_[k] ..
-  // ghost_start_[k+1]); ghost_of_handover_ gives each outgoing row its j's record in ghost_copy_
-  // (9 doubles: x, v, w, copied by the owner before the geometry).
-  std::vector<std::uint32_t> ghost_sphere_, ghost_start_, ghost_of_handover_;
-  std::vector<double> ghost_copy_;
+  PairPipeline pipeline_;
+  Guards guards_;
   mutable std::vector<double> kinetic_chunks_;  // kinetic_energy()'s partial sums
-  std::vector<double> scatter_sum_;  // 6 per particle: force and torque sums
-  bool sums_zeroed_ = false;         // the last scatter left every element of scatter_sum_ at 0
-  std::uint64_t planned_generation_ = ~std::uint64_t{0};  // pair-table generation the plan was made for
-
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;
   std::vector<Interaction*> interactions_;
@@ -203,19 +162,10 @@ class Simulation {
   // step (plan_force_columns); those known to hold 0 since the clear after the table's
   // generation `zero_generation_`, no law writing them.
   unsigned clear_columns_ = Interaction::all_force_columns, zero_columns_ = 0;
-  // The pair table's made and broken contacts of a step, found per row share by the thread that
-  // scattered its forces (capture_share_events), which also brings was_active up to date;
-  // `capture_events_`: in a step (not at set-up), `events_captured_`: done for this step.
-  struct alignas(64) ShareEvents {
-    std::vector<std::size_t> made, broken;
-  };
-  std::vector<ShareEvents> share_events_;
-  bool capture_events_ = false, events_captured_ = false;
-  // In a step with nothing in pre_force: the spheres' forces were not cleared, the scatter sets them.
-  bool scatter_sets_forces_ = false;
-  std::uint64_t captured_generation_ = 0;
-  void capture_share_events(int share);
-  void detect_pair_events();
+  // In this step's interaction phase (not the set-up's): the scatter captures the pair table's
+  // made and broken rows (`capture_events_`) and, with nothing in pre_force, sets the spheres'
+  // forces instead of adding to cleared ones (`scatter_sets_forces_`).
+  bool capture_events_ = false, scatter_sets_forces_ = false;
   std::uint64_t zero_generation_ = ~std::uint64_t{0};
   std::vector<Component*> boundaries_;
   Component* liquid_ = nullptr;
@@ -228,14 +178,13 @@ class Simulation {
   TimerTable timers_;
   std::unordered_map<const Component*, int> timer_of_;
   int t_neighbour_ = 0, t_geometry_ = 0, t_assembly_ = 0, t_events_ = 0, t_reset_ = 0, t_output_ = 0, t_integrity_ = 0;
-  std::chrono::steady_clock::time_point wall_start_, last_flush_, last_progress_, last_checkpoint_;
+  ProgressLine progress_line_;
+  std::chrono::steady_clock::time_point last_flush_, last_checkpoint_;
   std::size_t resume_stage_ = 0;  // first stage to run (its actions already ran before the checkpoint)
   bool resumed_ = false;
   bool stage_started_ = false;         // the current stage's actions have run
   bool resume_stage_started_ = false;  // from the checkpoint
-  std::int64_t progress_step_ = 0;
   bool built_ = false;
-  bool tty_ = false;
 };
 
 }  // namespace granframe

@@ -12,7 +12,7 @@
 // It guards against the process dying (SIGKILL, the OOM killer, a batch system's kill), whose
 // writes the kernel still completes in order; not against power loss, since nothing is fsync'ed.
 // The bytes on disk are a plain HDF5 file: any reader opens it with the default driver.
-#include "hdf5_journal.hpp"
+#include "io/hdf5_journal.hpp"
 
 #include <hdf5.h>
 

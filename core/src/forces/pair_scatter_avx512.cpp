@@ -1,8 +1,8 @@
 // The force scatter's row loop at AVX-512 (pair_scatter.hpp). Compiled for the baseline like the
 // rest of the kernel; only these functions carry the AVX-512 target.
-#include "pair_scatter.hpp"
+#include "forces/pair_scatter.hpp"
 
-#include <granframe/simd_rows.hpp>
+#include <granframe/detail/simd_rows.hpp>
 
 #include <stdexcept>
 #include <utility>

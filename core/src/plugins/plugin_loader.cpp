@@ -1,5 +1,5 @@
 // Plugin discovery (manifests) and loading (dlopen, ABI and fingerprint checks).
-#include "plugin_loader.hpp"
+#include "plugins/plugin_loader.hpp"
 
 #include <granframe/plugin.hpp>
 

@@ -1,7 +1,7 @@
 // RAII wrapper over the HDF5 C API for results files and checkpoints (see granframe/hdf5.hpp).
 #include <granframe/hdf5.hpp>
 
-#include "hdf5_journal.hpp"
+#include "io/hdf5_journal.hpp"
 
 #include <hdf5.h>
 
