@@ -1,4 +1,5 @@
 # One folder a plugin library; each builds a MODULE and a .types manifest beside it.
+add_subdirectory(body)
 add_subdirectory(integrators)
 add_subdirectory(contact)
 add_subdirectory(output)

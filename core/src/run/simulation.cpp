@@ -18,33 +18,7 @@
 
 namespace granframe {
 
-// ---------------------------------------------------------------------------------------
-// Built-in components: what every scene may use without naming a plugin.
-namespace {
-
-class Gravity final : public Component {
- public:
-  static void declare(Declaration& d) {
-    d.summary("Uniform body acceleration (the scene's top-level `gravity:` key).");
-    d.vec3("acceleration").unit("m/s^2").doc("body acceleration vector").def(Vec3(0, 0, -9.81));
-  }
-  void configure(const Params& p) override { g_ = p.vec3("acceleration"); }
-  PhaseMask phases() const override { return phase_bit(Phase::post_force); }
-  void run(Phase, Context& ctx) override {
-    auto& p = ctx.particles;
-    for (std::size_t i = 0; i < p.owned(); ++i) p.force[i] += p.mass[i] * g_;
-  }
-
- private:
-  Vec3 g_ = Vec3::Zero();
-};
-
-}  // namespace
-
-void register_builtin_components(Registry& registry) {
-  registry.set_current_plugin("core");
-  registry.add<Gravity>("body/gravity", Kind::boundary);
-}
+void register_builtin_components(Registry&) {}
 
 std::atomic<int>& Simulation::interrupt_flag() {
   static std::atomic<int> flag{0};
@@ -95,8 +69,8 @@ void Simulation::make_components() {
   }
   if (scene_.gravity) {
     ComponentSpec g;
-    g.info = registry_.find("body/gravity");
-    g.type = g.name = "body/gravity";
+    g.info = registry_.find(kGravityType);
+    g.type = g.name = kGravityType;
     g.params.set("acceleration", *scene_.gravity);
     named_.push_back({"gravity", take(g)});
   }

@@ -120,6 +120,11 @@ class Loader {
           if (auto* lib = pl_.provider(t); lib && std::find(libs.begin(), libs.end(), lib->name) == libs.end())
             libs.push_back(lib->name);
     }
+    // The top-level `gravity:` key is the kernel's own: its component (body/gravity) is loaded
+    // with the scene's libraries, whether or not `plugins:` names its library.
+    if (root["gravity"] && !reg_.find(kGravityType))
+      if (auto* lib = pl_.provider(kGravityType); lib && std::find(libs.begin(), libs.end(), lib->name) == libs.end())
+        libs.push_back(lib->name);
     for (auto& l : libs) {
       try {
         pl_.load(l, reg_);
@@ -173,6 +178,9 @@ class Loader {
       spec.type = ParamType::vec3;
       ParamValue v;
       if (auto e = parse_param_value(n, spec, v); !e.empty()) errors_.add(n, "gravity", e + " (m/s^2)");
+      else if (!reg_.find(kGravityType))
+        errors_.add(n, "gravity", fmt::format("needs the component type {} (plugin library 'body'), which no library in "
+                                              "the plugin path provides", kGravityType));
       else s.gravity = std::get<Vec3>(v);
     }
     if (auto n = root["neighbour"]; n) {

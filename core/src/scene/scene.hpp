@@ -152,7 +152,11 @@ std::string did_you_mean(const std::string& word, const std::vector<std::string>
 // Parses one value against a spec; returns an error text, or "" on success.
 std::string parse_param_value(const YAML::Node& node, const ParamSpec& spec, ParamValue& out);
 
-// Registers the kernel's built-in components (gravity, ...).
+// The component type the kernel makes from the top-level `gravity:` key (plugins/body).
+inline constexpr const char* kGravityType = "body/gravity";
+
+// The kernel's built-in component types: none (every type comes from a plugin library); kept
+// for the callers that prepare a registry before loading plugins.
 void register_builtin_components(Registry& registry);
 
 }  // namespace granframe

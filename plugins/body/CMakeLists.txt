@@ -1,0 +1,1 @@
+granframe_add_plugin(NAME body TYPES body/gravity SOURCES gravity.cpp)
