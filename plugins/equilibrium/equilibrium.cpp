@@ -98,12 +98,26 @@ class Equilibrium final : public Condition {
     const bool packed = force_carrying_ > 0;
     passed_in_a_row_ = packed && friction_ok && kinetic_ok && balance_ok ? passed_in_a_row_ + 1 : 0;
     if (passed_in_a_row_ < consecutive_) return false;
-    const std::string cone = !has_mobilisation_ ? "no friction law"
-                             : !coulomb_cone_   ? "not tested"
-                                                : fmt::format("max friction mobilisation {:.3g}, {} of {} tested contacts "
-                                                              "outside the cone", max_mob_, outside_cone_, cone_tested_);
-    ctx.log.info("equilibrium reached at step {}: {}; kinetic/elastic energy {:.3g}, unbalanced force {:.3g} ({} "
-                 "rattlers left out)", ctx.step, cone, kinetic_ratio_value_, unbalanced_value_, rattlers_);
+    // Each of the three tests named with its measured value and its bound, so that a reader sees
+    // what was tested and by how much it passed.
+    std::string cone;
+    if (!has_mobilisation_) cone = "Coulomb cone not tested (no friction law writes friction_mobilisation)";
+    else if (!coulomb_cone_) cone = "Coulomb cone not tested (coulomb_cone: false)";
+    else
+      cone = fmt::format("Coulomb cone: {} of {} tested contacts at friction mobilisation >= {:g} (allowed: {}), "
+                         "largest {:.3g}{}", outside_cone_, cone_tested_, max_mobilisation_,
+                         outside_fraction_ > 0 ? fmt::format("{:g} of them", outside_fraction_) : std::string("none"),
+                         max_mob_,
+                         cone_min_force_ > 0 ? fmt::format(" (contacts under {:g} x the mean elastic normal force not "
+                                                           "tested)", cone_min_force_)
+                                             : std::string());
+    const std::string kinetic =
+        kinetic_absolute_ >= 0 ? fmt::format("kinetic energy {:.3g} J < {:g} J", kinetic_, kinetic_absolute_)
+                               : fmt::format("kinetic/elastic energy {:.3g} < {:g}", kinetic_ratio_value_, kinetic_ratio_);
+    ctx.log.info("equilibrium reached at step {} ({} passing checks in a row, every {} steps): {}; unbalanced force "
+                 "{:.3g} < {:g} ({} force-carrying contacts, {} rattlers left out); {}",
+                 ctx.step, passed_in_a_row_, check_every_, kinetic, unbalanced_value_, unbalanced_, force_carrying_,
+                 rattlers_, cone);
     ctx.events.emit(Event{"equilibrium_reached",
                           {{"max_mobilisation", has_mobilisation_ ? max_mob_ : 0.0},
                            {"kinetic_energy_ratio", kinetic_ratio_value_},

@@ -628,7 +628,7 @@ class ViscousCoulomb final : public Interaction {
     const bool was_listed = list_kept_;
     list_kept_ = may_list && listing_pays(overlapping, ctx.pairs.size());
     if (may_list && (list_kept_ != was_listed || !loop_logged_)) {
-      ctx.log.info("{}: one thread, {} of {} pair rows in overlap: its pass takes {}", type(), overlapping,
+      ctx.log.debug("{}: one thread, {} of {} pair rows in overlap: its pass takes {}", type(), overlapping,
                    ctx.pairs.size(), list_kept_ ? "the list of those in overlap" : "every row");
       loop_logged_ = true;
     }

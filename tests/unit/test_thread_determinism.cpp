@@ -171,7 +171,7 @@ TEST_CASE("the wet packing evolves bit for bit the same at every vector level", 
 // (absorb). This packing has half of its rows in overlap.
 TEST_CASE("the friction pass over the rows in overlap and over every row give the same numbers", "[threads][determinism]") {
   constexpr int kSteps = 30;
-  // The law says which loop it took (info log): each run's choice is checked, not assumed.
+  // The law says which loop it took (debug log): each run's choice is checked, not assumed.
   struct Logged {
     State state;
     std::vector<std::string> lines;
@@ -180,13 +180,19 @@ TEST_CASE("the friction pass over the rows in overlap and over every row give th
     }
   };
   auto run_logged = [&](const std::string& friction) {
-    auto& sinks = testing::quiet_logger()->sinks();
+    auto& log = *testing::quiet_logger();
+    auto& sinks = log.sinks();
     auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256);
     sinks.push_back(sink);
     struct Detach {
-      std::vector<spdlog::sink_ptr>& sinks;
-      ~Detach() { sinks.pop_back(); }
-    } detach{sinks};
+      spdlog::logger& log;
+      spdlog::level::level_enum level;
+      ~Detach() {
+        log.sinks().pop_back();
+        log.set_level(level);
+      }
+    } detach{log, log.level()};
+    log.set_level(spdlog::level::debug);
     State state = run_with(1, kSteps, friction);
     return Logged{std::move(state), sink->last_formatted()};
   };
