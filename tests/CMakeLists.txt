@@ -17,7 +17,9 @@ target_compile_definitions(granframe_tests PRIVATE
   GRANFRAME_SOURCE_DIR="${CMAKE_SOURCE_DIR}" GRANFRAME_BINARY_DIR="${CMAKE_BINARY_DIR}"
   GRANFRAME_EXE="$<TARGET_FILE:granframe>")
 add_dependencies(granframe_tests granframe)
-catch_discover_tests(granframe_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+# A case that prints "SKIPPED:" (a WARN before returning) is reported as skipped, not passed.
+catch_discover_tests(granframe_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+                     PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
 add_subdirectory(plugins)
 

@@ -58,7 +58,8 @@ TEST_CASE("capillary exponential: within 2 ulps of std::exp over [-708, 709], st
 #if GRANFRAME_SIMD_ROWS
 TEST_CASE("capillary exponential: eight lanes at AVX-512 give the bits of the scalar form", "[capillary][exp][simd]") {
   if (granframe::simd::level() != granframe::simd::Level::avx512) {
-    WARN("no AVX-512 on this CPU: the eight-lane form is not run");
+    // ctest reports the case as skipped on this line (SKIP_REGULAR_EXPRESSION, tests/CMakeLists.txt).
+    WARN("SKIPPED: no AVX-512 on this CPU, the eight-lane form is not run");
     return;
   }
   std::vector<double> x = points();

@@ -108,7 +108,16 @@ TEST_CASE("collision restitution converges to the analytic value as dt shrinks",
 }
 
 TEST_CASE("the paper's alpha_n = 0.8 gives e = 0.015 unclipped and 0.18 clipped (physics.md)", "[laws][collision]") {
+  // The simulated collision, not only the closed form: the kernel's spring and dashpot must give
+  // the paper's figures (the closed form is checked alongside, as the derivation's sanity check).
   const double m_red = 2700 * 4.0 / 3.0 * std::numbers::pi * std::pow(0.0005, 3) / 2;
-  CHECK(spring_dashpot(1000, m_red, 0.8, false).restitution == Approx(0.0152).margin(0.0005));
-  CHECK(spring_dashpot(1000, m_red, 0.8, true).restitution == Approx(0.18).margin(0.01));
+  for (bool clip : {false, true}) {
+    const double expected = clip ? 0.18 : 0.0152, margin = clip ? 0.01 : 0.0005;
+    const Analytic a = spring_dashpot(1000, m_red, 0.8, clip);
+    const Measured got = collide(0.8, clip, a.duration / 4000);
+    INFO("clip = " << clip);
+    CHECK(a.restitution == Approx(expected).margin(margin));
+    CHECK(got.restitution == Approx(expected).margin(margin));
+    CHECK(got.duration > 0);  // the spheres touched and parted within the run
+  }
 }

@@ -12,8 +12,10 @@
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <random>
+#include <sstream>
 
 #include <sys/wait.h>
 
@@ -51,6 +53,13 @@ double sum(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
   return s;
+}
+
+std::string slurp_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 const char* kObservers = R"(observers:
@@ -325,10 +334,13 @@ run: {steps: 20}
   const std::string cmd = fmt::format("python3 {}/tools/plot_results.py {} -o {} > {} 2>&1", GRANFRAME_SOURCE_DIR,
                                       (dir.path / "results.h5").string(), figures.string(), (dir.path / "log.txt").string());
   const int status = std::system(cmd.c_str());
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 2) {
-    WARN("plot_results.py could not find numpy/h5py/matplotlib: figures not checked");
+  // Status 2 is also argparse's usage error: only the tool's own missing-module message skips.
+  const std::string log = slurp_text(dir.path / "log.txt");
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 2 && log.find("missing Python module(s)") != std::string::npos) {
+    WARN("SKIPPED: plot_results.py could not find numpy/h5py/matplotlib, figures not checked:\n" << log);
     return;
   }
+  INFO(log);
   REQUIRE(status == 0);
   for (const char* name : {"force_pdf", "pressure_pdf", "connectivity_map", "connectivity_bars", "partial_pressure_map",
                            "z_of_p", "force_network", "pressure_sign_map", "pressure_vs_mean_map", "local_patterns",

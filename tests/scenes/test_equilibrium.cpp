@@ -216,7 +216,10 @@ TEST_CASE("a stage waiting for equilibrium, stopped and resumed mid-streak, ends
   const auto reference = end_step(a, -1, "");
   REQUIRE(reference.first == 0);
   // Stop two checks before the end: the checkpoint holds a streak of three passing checks.
-  end_step(b, reference.second - 15, "");
+  const auto stopped = end_step(b, reference.second - 15, "");
+  REQUIRE(stopped.first == kExitInterrupted);
+  REQUIRE(stopped.second == reference.second - 15);
+  REQUIRE(fs::exists(b / "checkpoint.h5"));
   const auto resumed = end_step(b, -1, (b / "checkpoint.h5").string());
   CHECK(resumed.first == 0);
   CHECK(resumed.second == reference.second);

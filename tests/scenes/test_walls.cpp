@@ -279,19 +279,24 @@ stages:
   - {name: press, until: {steps: 30000}}
 )";
 
-std::vector<double> servo_run(const std::filesystem::path& dir, std::int64_t stop_at, const std::string& resume) {
+struct ServoRun {
+  int status;
+  std::int64_t step;
+  std::vector<double> walls;  // per wall: position and velocity along its normal
+};
+
+ServoRun servo_run(const std::filesystem::path& dir, std::int64_t stop_at, const std::string& resume) {
   RunOptions o;
   o.output_dir = dir.string();
   o.stop_at_step = stop_at;
   o.resume = resume;
   auto t = testing::make_sim(kServoGas, {}, o);
-  (*t)->run();
-  std::vector<double> out;
+  ServoRun r{(*t)->run(), (*t)->context().step, {}};
   for (auto& w : (*t)->domain().walls) {
-    out.push_back(w.point.dot(w.normal));
-    out.push_back(w.velocity.dot(w.normal));
+    r.walls.push_back(w.point.dot(w.normal));
+    r.walls.push_back(w.velocity.dot(w.normal));
   }
-  return out;
+  return r;
 }
 
 }  // namespace
@@ -302,11 +307,20 @@ TEST_CASE("a servo compaction stopped and resumed from its checkpoint ends with 
   fs::remove_all(a);
   fs::remove_all(b);
   const auto reference = servo_run(a, -1, "");
-  servo_run(b, 12000, "");  // walls in motion, several of them touching the packing
+  REQUIRE(reference.status == kExitOk);
+  REQUIRE(reference.step == 30000);
+  // Walls in motion, several of them touching the packing; the run must really stop there.
+  const auto stopped = servo_run(b, 12000, "");
+  REQUIRE(stopped.status == kExitInterrupted);
+  REQUIRE(stopped.step == 12000);
+  REQUIRE(fs::exists(b / "checkpoint.h5"));
+  CHECK(stopped.walls != reference.walls);  // mid-compaction, not at its end
   const auto resumed = servo_run(b, -1, (b / "checkpoint.h5").string());
-  REQUIRE(resumed.size() == 12);
+  CHECK(resumed.status == kExitOk);
+  CHECK(resumed.step == reference.step);
+  REQUIRE(resumed.walls.size() == 12);
   // Bit for bit on one thread: the contact counts that set the servo's damping are saved too.
-  for (std::size_t k = 0; k < reference.size(); ++k) CHECK(resumed[k] == reference[k]);
+  for (std::size_t k = 0; k < reference.walls.size(); ++k) CHECK(resumed.walls[k] == reference.walls[k]);
   fs::remove_all(a);
   fs::remove_all(b);
 }

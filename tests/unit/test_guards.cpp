@@ -7,6 +7,8 @@
 
 #include <filesystem>
 
+#include <unistd.h>
+
 using namespace granframe;
 namespace fs = std::filesystem;
 
@@ -17,7 +19,9 @@ struct Stopped {
 };
 
 Stopped run_until_stopped(const std::string& yaml, bool force = false) {
-  const fs::path dir = fs::temp_directory_path() / "granframe_guard_test";
+  // A folder of this process and call: `ctest -j` runs the cases side by side.
+  static int calls = 0;
+  const fs::path dir = fs::temp_directory_path() / fmt::format("granframe_guard_test_{}_{}", ::getpid(), calls++);
   fs::remove_all(dir);
   RunOptions o;
   o.output_dir = dir.string();

@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -136,4 +137,16 @@ TEST_CASE("the timer table in /profile covers the run's steps, every part named,
   CHECK(std::stod(m[1]) == Approx(total).epsilon(0.01).margin(1e-4));
   CHECK(std::stod(m[2]) == Approx(total / (400.0 * 64)).epsilon(0.01));
   fs::remove_all(dir);
+
+  // Against a clock: the slots time disjoint parts of the steps, so over steps timed from outside
+  // their sum is at most the elapsed time, and it misses only the few statements between slots.
+  auto t = testing::make_sim(kScene);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < 400; ++k) (*t)->step();
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double timed = 0;
+  for (double s : (*t)->timers().seconds) timed += s;
+  INFO("timer slots " << timed << " s, clock " << elapsed << " s");
+  CHECK(timed <= elapsed);
+  CHECK(timed >= 0.5 * elapsed);
 }

@@ -5,6 +5,11 @@
 
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
 using namespace granframe;
 
 TEST_CASE("parameter values are validated against type and range", "[params]") {
@@ -109,7 +114,27 @@ TEST_CASE("every installed component declares documented parameters", "[plugins]
   register_builtin_components(t.registry);
   t.loader.load_all(t.registry);
   auto all = t.registry.all();
-  REQUIRE(all.size() >= 6);
+  std::set<std::string> registered;
+  for (auto* c : all) registered.insert(c->type);
+  // Every type a built plugin's manifest lists is registered, and nothing else is: a plugin
+  // whose library failed to load, or a type registered under another name, shows here.
+  std::set<std::string> listed;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(GRANFRAME_BINARY_DIR) + "/plugins")) {
+    if (entry.path().extension() != ".types") continue;
+    std::ifstream in(entry.path());
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) listed.insert(line);
+  }
+  CHECK(registered == listed);
+  // The types docs/interface.md fixes: a plugin folder dropped from the build takes its manifest
+  // with it, so these are named here.
+  for (const char* type : {"velocity_verlet", "elastic/linear", "damping/normal_viscous", "capillary/richefeu",
+                           "friction/viscous_coulomb", "liquid/homogeneous",
+                           "boundary/wall_box", "boundary/plane", "body/gravity", "equilibrium", "snapshot",
+                           "particle_stress", "bonds", "force_pdf", "connectivity", "partial_pressure", "liquid"}) {
+    INFO(type);
+    CHECK(registered.count(type) == 1);
+  }
   for (auto* c : all) {
     INFO(c->type);
     CHECK_FALSE(c->declaration.summary_text().empty());
