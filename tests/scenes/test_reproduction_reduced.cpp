@@ -141,19 +141,21 @@ TEST_CASE("reduced reproduction: pm ~ 0 self-stresses, confinement and the dry p
     const auto perc_pos = wet0.vec("phases/positive_percolates"), perc_neg = wet0.vec("phases/negative_percolates");
     CHECK((perc_pos[0] + perc_pos[1] + perc_pos[2]) > 0);
     CHECK((perc_neg[0] + perc_neg[1] + perc_neg[2]) > 0);
-    // In every pressure bin beyond p0/2 holding at least 10 particles, the dominant bond sign is
-    // the sign of p (paper Fig. 9: z- ~ 5, z+ ~ 0.5 below -p0 and the mirror image above p0; a
-    // 1000-sphere packing has only a handful of particles beyond +-p0, hence p0/2).
+    // In every pressure bin whose centre lies beyond p0/4 and that holds at least 10 particles, the
+    // dominant bond sign is the sign of p (paper Fig. 9: z- ~ 5, z+ ~ 0.5 below -p0 and the mirror
+    // image above p0). The calibrated 1000-sphere packing has narrow pressures (sd ~ 0.2 p0; seed 1:
+    // 50 particles at -0.38 p0, 8 at -0.62 p0), hence p0/4, and at least one such bin on each side.
     const auto c = wet0.vec("partial_pressure/zp_bin_centers"), zp = wet0.vec("partial_pressure/z_plus_of_p"),
                zm = wet0.vec("partial_pressure/z_minus_of_p"), np = wet0.vec("partial_pressure/n_of_p");
-    int checked = 0;
+    int negative_bins = 0, positive_bins = 0;
     for (std::size_t k = 0; k < c.size(); ++k) {
-      if (np[k] < 10 || std::abs(c[k]) < 0.5) continue;
+      if (np[k] < 10 || std::abs(c[k]) < 0.25) continue;
       INFO("p/p0 = " << c[k] << ": z+ = " << zp[k] << ", z- = " << zm[k]);
       CHECK((c[k] > 0 ? zp[k] > zm[k] : zm[k] > zp[k]));
-      ++checked;
+      ++(c[k] > 0 ? positive_bins : negative_bins);
     }
-    CHECK(checked >= 2);  // the calibrated packing has 2 such bins (seed 1): its pressures are narrower
+    CHECK(negative_bins >= 1);
+    CHECK(positive_bins >= 1);
   }
 
   {  // confinement at 100 Pa turns tensile bonds into compressive ones

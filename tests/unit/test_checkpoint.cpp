@@ -109,6 +109,14 @@ TEST_CASE("a checkpoint resumes in a scene that appends stages with their own st
   auto t = testing::make_sim(appended, {}, o);
   CHECK((*t)->run() == kExitOk);
   CHECK((*t)->context().step == 1000 + 100);  // 0.1 ms at the base dt (a stage's set ends with it)
+  {  // its new results file names the scene it ran and the checkpoint it came from
+    auto f = h5::File::open((dir / "appended" / "results.h5").string(), false);
+    auto root = f.root();
+    REQUIRE(root.exists("meta"));
+    auto meta = root.open_group("meta");
+    CHECK_THAT(meta.attr_string("scene_yaml"), Catch::Contains("name: third"));
+    CHECK(meta.attr_string("resumed_from") == checkpoint);
+  }
 
   // A condition on a stage the checkpoint has already entered is not an appended stage.
   std::string changed = kScene;

@@ -235,12 +235,9 @@ std::string Simulation::output_dir() const {
 int Simulation::run() {
   if (!built_) build();
   check_timestep();
-  if (options_.write_output && resumed_) {
-    std::filesystem::create_directories(output_dir());
-    open_results_for_resume();
-  } else if (options_.write_output) {
-    std::filesystem::create_directories(output_dir());
-    results_ = std::make_unique<Results>(output_dir() + "/results.h5");
+  // /meta names the scene as run, so that `granframe analyze` and readers need nothing else; a
+  // resumed run continuing a file keeps the first run's.
+  const auto write_meta = [&] {
     std::string plugins;
     for (auto& l : scene_.libraries_loaded) plugins += (plugins.empty() ? "" : ", ") + l;
     results_->set_meta({{"granframe_version", GRANFRAME_VERSION},
@@ -248,10 +245,20 @@ int Simulation::run() {
                         {"scene_file", scene_.file},
                         {"plugins", plugins},
                         {"command_line", options_.command_line},
+                        {"resumed_from", options_.resume},
                         {"build", GRANFRAME_BUILD_FINGERPRINT},
                         {"vector_level", simd::name(simd::level())}},
                        {{"seed", static_cast<std::int64_t>(scene_.seed)}, {"threads", options_.threads},
                         {"n_particles", static_cast<std::int64_t>(particles_.owned())}});
+  };
+  if (options_.write_output && resumed_) {
+    std::filesystem::create_directories(output_dir());
+    open_results_for_resume();
+    if (!results_->root().exists("meta")) write_meta();
+  } else if (options_.write_output) {
+    std::filesystem::create_directories(output_dir());
+    results_ = std::make_unique<Results>(output_dir() + "/results.h5");
+    write_meta();
     record_series();
   }
   // Readable from the first step on: a SIGKILL before the first scheduled flush leaves a file too.
