@@ -277,6 +277,36 @@ TEST_CASE("self_stress: a pre-stressed ring closed through the periodic boundary
   CHECK(out.scalar("z_plus_load") == 0.0);
 }
 
+TEST_CASE("self_stress: a closed ring of four spheres, pressed edges held by tensile diagonals, is all self part",
+          "[analysis][self_stress]") {
+  // A square of four wet spheres, no walls, no periodicity: each edge contact pushes with F, each
+  // diagonal bridge pulls with sqrt(2) F, which balances every sphere (the two edge forces sum to
+  // sqrt(2) F along the diagonal, outward). Central forces: no torque. So f = f_self exactly.
+  const double R = 5e-4, a = 2 * R - 1e-5, F = 0.1;
+  std::vector<HandParticle> ps;
+  for (int k = 0; k < 4; ++k) ps.push_back({Vec3(0.002 + (k % 2) * a, 0.002 + (k / 2) * a, 0.002), R});
+  auto t = testing::hand_scene(ps, kObservers, "{box: [[0, 0, 0], [0.004, 0.004, 0.004]]}");
+  // Contacts: the four edges (0-1, 2-3, 0-2, 1-3) pressed, the diagonals (0-3, 1-2) bridged.
+  const std::vector<HandContact> cs{{0, 1, F + 0.05, -0.05}, {2, 3, F + 0.05, -0.05}, {0, 2, F + 0.05, -0.05},
+                                    {1, 3, F + 0.05, -0.05}, {0, 3, 0.0, -std::sqrt(2.0) * F},
+                                    {1, 2, 0.0, -std::sqrt(2.0) * F}};
+  testing::set_contacts(**t, cs);
+  const CaptureOutput out = testing::observe(**t, "self_stress");
+  REQUIRE(out.vec("i").size() == 6);
+  for (double v : out.vec("force_load")) CHECK(std::abs(v) <= 1e-12 * F);
+  CHECK(out.scalar("self_share") == Approx(1.0).epsilon(1e-12));
+  CHECK(out.scalar("z_plus_self") == Approx(2.0));   // 4 pressed contacts over 4 spheres
+  CHECK(out.scalar("z_minus_self") == Approx(1.0));  // 2 pulling bridges
+  CHECK(out.scalar("z_plus_load") + out.scalar("z_minus_load") == 0.0);
+  // Unbalanced on purpose: one diagonal pulls harder. The excess is load; the split still sums to f.
+  auto unbalanced = cs;
+  unbalanced[4].fn_cohesion *= 1.5;
+  testing::set_contacts(**t, unbalanced);
+  const CaptureOutput out2 = testing::observe(**t, "self_stress");
+  CHECK(out2.scalar("self_share") < 1.0);
+  CHECK(out2.scalar("self_share") > 0.5);
+}
+
 TEST_CASE("self_stress: a lattice under wall stress carries the hand solution as load, a row prestress as self",
           "[analysis][self_stress]") {
   // 3 x 2 x 2 equal spheres, one contact per axis and neighbour, periodic along x (rows of three
