@@ -6,7 +6,7 @@ file(GLOB GRANFRAME_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/laws/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/errors/*.cpp)
 add_executable(granframe_tests ${GRANFRAME_TEST_SOURCES})
-target_link_libraries(granframe_tests PRIVATE granframe_core Catch2::Catch2 yaml-cpp nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
+target_link_libraries(granframe_tests PRIVATE granframe_core granframe_laplace_young_solver Catch2::Catch2 yaml-cpp nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
                       granframe_openmp)  # test_simd runs simd::for_blocks on two threads
 # The kernel's internal headers by their own names ("simulation.hpp") and by their rooms' ("run/simulation.hpp").
 set(GRANFRAME_INTERNAL_INCLUDES ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/core/src/run ${CMAKE_SOURCE_DIR}/core/src/scene
