@@ -11,3 +11,8 @@ target_link_libraries(granframe_laplace_young PRIVATE granframe_laplace_young_so
 
 granframe_add_plugin(NAME capillary TYPES capillary/richefeu capillary/willett
   SOURCES bridge_law.cpp richefeu.cpp willett.cpp capillary_plugin.cpp)
+
+# capillary/laplace_young: its own library (the shared pieces of the capillary laws compiled in).
+granframe_add_plugin(NAME laplace_young TYPES capillary/laplace_young
+  SOURCES laplace_young/law.cpp bridge_law.cpp)
+target_link_libraries(granframe_plugin_laplace_young PRIVATE granframe_laplace_young_solver)

@@ -21,16 +21,19 @@ TEST_CASE("Laplace-Young: the force is the same at both contact lines and at the
   };
   // Equal and unequal spheres (either way round), both angles, contact, mid-range and near rupture.
   for (const Case c : {Case{1, 1, 0, 1e-3, 0}, Case{1, 1, 0.2, 1e-2, 0.5}, Case{0.7, 1.4, 0, 0.05, 0.9},
-                       Case{1.4, 0.7, 0.1, 0.05, 0.3}, Case{0.5, 1, 0.25, 0.2, 0.98}}) {
+                       Case{1.4, 0.7, 0.1, 0.05, 0.3}, Case{0.5, 1, 0.25, 0.2, 0.98},
+                       Case{1, 1, 0.698, 0.5, 0.95}, Case{0.6, 1.1, 0.698, 0.8, 0.6}}) {
     const ly::Pair pair{c.r1, c.r2, c.theta};
     const double gap = c.gap_fraction * ly::rupture_gap(pair, c.volume);
     const auto b = ly::solve(pair, gap, c.volume);
     REQUIRE(b);
     INFO("R1 " << c.r1 << " R2 " << c.r2 << " theta " << c.theta << " V " << c.volume << " D " << gap);
-    REQUIRE(b->has_gorge);
     // The invariant y cos(phi) - H y^2/2 is integrated to 1e-12 per step: agreement to 1e-9 of F.
     CHECK(std::abs(b->force_boundary2 - b->force_boundary1) <= 1e-9 * b->force_boundary1);
-    CHECK(std::abs(b->force_gorge - b->force_boundary1) <= 1e-9 * b->force_boundary1);
+    // Every profile here has a neck but the last: large and at 40 degrees, it widens monotonically
+    // from the smaller sphere to the larger (no point parallel to the axis, so no gorge).
+    CHECK(b->has_gorge == (c.volume < 0.8));
+    if (b->has_gorge) CHECK(std::abs(b->force_gorge - b->force_boundary1) <= 1e-9 * b->force_boundary1);
     CHECK(std::abs(b->volume - c.volume) <= 1e-9 * c.volume);
     CHECK(std::abs(b->gap - gap) <= 1e-9 * std::sqrt(c.r1 * c.r2));
     if (c.r1 == c.r2) CHECK(b->filling_angle2 == Approx(b->filling_angle1).epsilon(1e-7));  // symmetric bridge
@@ -74,7 +77,7 @@ TEST_CASE("Laplace-Young: the toroidal approximation becomes exact for small bri
 
 TEST_CASE("Laplace-Young: the rupture gap is the last gap with a bridge; its ratio to Lian's formula",
           "[laplace_young]") {
-  for (double theta : {0.0, 0.2})
+  for (double theta : {0.0, 0.35, 0.698})
     for (double ratio : {1.0, 2.0})
       for (double volume : {1e-3, 1e-1}) {
         const ly::Pair pair{1, ratio, theta};
@@ -106,15 +109,15 @@ TEST_CASE("Laplace-Young table: the shipped nodes are the solver's", "[laplace_y
 
 TEST_CASE("Laplace-Young table: within 1 % of the solver between its nodes (the largest error reported)",
           "[laplace_young][table]") {
-  // Random pairs of 1-2 mm spheres, volumes and angles inside the table, random gaps up to rupture.
+  // The paper's range: pairs of 1-2 mm spheres, V = 1e-12 ... 1e-10 m^3, theta = 0 ... 40 degrees,
+  // at random (points off the nodes), and random gaps up to rupture.
   std::mt19937 rng(23);
   std::uniform_real_distribution<double> unit(0, 1);
   const ly::Table& table = ly::Table::shipped();
   double worst_force = 0, worst_rupture = 0;
   for (int n = 0; n < 8; ++n) {
     const double r1 = 0.5e-3 * (1 + unit(rng)), r2 = 0.5e-3 * (1 + unit(rng));
-    const double lv = ly::axes::log_volume.first + unit(rng) * (ly::axes::log_volume.last - ly::axes::log_volume.first);
-    const double theta = ly::axes::angle.last * unit(rng), volume = std::pow(10.0, lv) * std::pow(r1 * r2, 1.5);
+    const double volume = std::pow(10.0, -12 + 2 * unit(rng)), theta = 40 * std::numbers::pi / 180 * unit(rng);
     const ly::Pair pair{r1, r2, theta};
     REQUIRE_FALSE(table.outside(r1, r2, theta, volume));
     const double end = ly::rupture_gap(pair, volume);
@@ -135,10 +138,12 @@ TEST_CASE("Laplace-Young table: within 1 % of the solver between its nodes (the 
 TEST_CASE("Laplace-Young table: outside its range it says so and gives no number", "[laplace_young][table]") {
   const ly::Table& table = ly::Table::shipped();
   CHECK_FALSE(table.outside(0.5e-3, 1e-3, 0.1, 1e-11));
+  CHECK_FALSE(table.outside(0.5e-3, 0.5e-3, 0.698, 1e-10));  // the paper's range: V/R^3 = 0.8, 40 degrees
   CHECK(table.outside(0.5e-3, 1.5e-3, 0.1, 1e-11));   // size ratio 3
-  CHECK(table.outside(0.5e-3, 0.5e-3, 0.1, 1e-10));   // V/R^3 = 0.8
-  CHECK(table.outside(0.5e-3, 0.5e-3, 0.5, 1e-11));   // 0.5 rad
-  CHECK_THROWS_AS(table.force(0.5e-3, 0.5e-3, 0.5, 1e-11, 0.0), std::out_of_range);
+  CHECK(table.outside(0.5e-3, 0.5e-3, 0.1, 2.5e-10)); // V/R^3 = 2
+  CHECK(table.outside(1e-3, 1e-3, 0.1, 1e-13));       // V/R^3 = 1e-4
+  CHECK(table.outside(0.5e-3, 0.5e-3, 0.8, 1e-11));   // 0.8 rad
+  CHECK_THROWS_AS(table.force(0.5e-3, 0.5e-3, 0.8, 1e-11, 0.0), std::out_of_range);
   CHECK_THROWS_AS(table.rupture_gap(0.5e-3, 1.5e-3, 0.1, 1e-11), std::out_of_range);
   // Past the rupture gap the force is exactly zero.
   const double end = table.rupture_gap(0.5e-3, 1e-3, 0.1, 1e-11);

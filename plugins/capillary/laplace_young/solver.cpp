@@ -3,8 +3,6 @@
 #include "solver.hpp"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <functional>
@@ -106,91 +104,136 @@ double cap_volume(double radius, double psi) {
 
 double invariant(double y, double phi, double pressure) { return y * std::cos(phi) - 0.5 * pressure * y * y; }
 
-// The profile in scaled units (lengths over L = sqrt(R1 R2)). It may meet a sphere 2 at the
-// contact angle more than once, the roots of G = y - R2 cos(theta + phi): a symmetric and an
-// asymmetric bridge between equal spheres exchange their order where they cross. Without a hint
-// the first valid root is taken; with one (the psi2 of the branch being followed), of the roots
-// close to the first, the one whose psi2 is nearest the hint.
-std::optional<Bridge> shoot_scaled(double r1, double r2, double theta, double psi1, double pressure,
-                                   double psi2_hint = nan) {
-  State u{r1 * std::cos(psi1), r1 * std::sin(psi1), psi1 + theta - 0.5 * pi, 0.0};
-  Bridge b;
-  b.filling_angle1 = psi1;
-  b.pressure = pressure;
-  b.force_boundary1 = r1 * std::sin(psi1) * std::sin(psi1 + theta) - 0.5 * pressure * std::pow(r1 * std::sin(psi1), 2);
-  constexpr double tol = 1e-12;
-  // The volume integral relative to the contact circle's y^2: small bridges' volumes to ~1e-11.
-  const State weight{1, 1, 1, 1 / std::max(u[1] * u[1], 1e-4)};
-  double s_max = 20 * std::max(r1, r2);
-  double h = 1e-3 * std::max(u[1], 1e-3), s = 0;
-  auto sphere2 = [&](const State& v) { return v[1] - r2 * std::cos(theta + v[2]); };  // 0 where sphere 2 meets it at theta
-  auto sphere2_rate = [&](const State& v) {  // dG/ds
-    return std::sin(v[2]) + r2 * std::sin(theta + v[2]) * (std::cos(v[2]) / v[1] - pressure);
-  };
-  std::optional<Bridge> chosen;
-  // A root of G on [0, tau_b] of the step from u: the bridge it ends, if valid.
-  auto end_at = [&](double ta, double tb, double ga, double gb) {
-    auto g_at = [&](double tau) { return sphere2(dormand_prince(u, tau, pressure, nullptr)); };
-    const double tau = find_root(g_at, ta, tb, ga, gb, 1e-15);
-    const State e = dormand_prince(u, tau, pressure, nullptr);
-    const double psi2 = 0.5 * pi - theta - e[2];
-    const double gap = e[0] + r2 * std::cos(psi2) - r2 - r1;
-    if (!(psi2 > 0 && psi2 < pi && gap > -0.5 * std::min(r1, r2))) return;
-    Bridge c = b;
+// The profile in scaled units (lengths over L = sqrt(R1 R2)) from the contact line on sphere 1
+// (centre at the origin) at filling angle psi1 with pressure H.
+class Profile {
+ public:
+  Profile(double r1, double r2, double theta, double psi1, double pressure)
+      : r1_(r1), r2_(r2), theta_(theta), psi1_(psi1), pressure_(pressure),
+        start_{r1 * std::cos(psi1), r1 * std::sin(psi1), psi1 + theta - 0.5 * pi, 0.0},
+        // The volume integral relative to the contact circle's y^2: small bridges' volumes to ~1e-11.
+        weight_{1, 1, 1, 1 / std::max(start_[1] * start_[1], 1e-4)} {
+    start_bridge_.filling_angle1 = psi1;
+    start_bridge_.pressure = pressure;
+    start_bridge_.force_boundary1 = invariant(start_[1], start_[2], pressure);
+  }
+
+  // Adaptive steps from the contact line up to arc length s_end (the last one ends there) or
+  // until on_step(u, next, h, s) returns false; the first gorge is recorded on the way. False if
+  // the profile reached the axis, curled, or the steps collapsed.
+  template <class OnStep>
+  bool integrate(double s_end, Bridge& b, OnStep on_step) const {
+    constexpr double tol = 1e-12;
+    State u = start_;
+    double h = 1e-3 * std::max(u[1], 1e-3), s = 0;
+    for (int step = 0; step < 100000 && s < s_end; ++step) {
+      const bool last = s + h >= s_end;
+      const double taken = last ? s_end - s : h;
+      double error;
+      State next = dormand_prince(u, taken, pressure_, &error, weight_);
+      if (!(error <= tol)) {  // also for a NaN: the step left the meridian half-plane
+        h = taken * (std::isfinite(error) ? std::max(0.2, 0.9 * std::pow(tol / error, 0.2)) : 0.25);
+        if (h < 1e-14) return false;
+        continue;
+      }
+      if (next[1] <= 0 || std::abs(next[2]) > pi) return false;  // reached the axis or curled
+      // The point parallel to the axis (the gorge), where phi changes sign: the first one.
+      if (!b.has_gorge && (u[2] < 0) != (next[2] < 0)) {
+        auto phi_at = [&](double tau) { return step_from(u, tau)[2]; };
+        const State g = step_from(u, find_root(phi_at, 0, taken, u[2], next[2], 1e-15));
+        b.has_gorge = true;
+        b.gorge_radius = g[1];
+        b.force_gorge = invariant(g[1], g[2], pressure_);
+      }
+      if (!on_step(u, next, taken, s)) return true;
+      u = next;
+      s += taken;
+      if (last) break;
+      h = std::min(taken * std::min(5.0, 0.9 * std::pow(tol / std::max(error, 1e-300), 0.2)), 0.05 * std::max(r1_, r2_));
+    }
+    return true;
+  }
+
+  State step_from(const State& u, double tau) const { return dormand_prince(u, tau, pressure_, nullptr); }
+
+  // The bridge that ends at state e (arc length s) on the sphere 2 that meets the profile there
+  // at the contact angle, whether or not its radius fits (G(e) = 0 says it does).
+  Bridge ending(const Bridge& so_far, const State& e, double s) const {
+    Bridge c = so_far;
+    const double psi2 = 0.5 * pi - theta_ - e[2];
     c.filling_angle2 = psi2;
-    c.gap = gap;
-    c.volume = e[3] - cap_volume(r1, psi1) - cap_volume(r2, psi2);
-    const double y2 = r2 * std::sin(psi2);
-    c.force_boundary2 = y2 * std::sin(psi2 + theta) - 0.5 * pressure * y2 * y2;
-    if (!chosen) s_max = std::min(s_max, 1.5 * (s + tau) + 0.05);  // later roots are other bridges
-    if (!chosen || std::abs(psi2 - psi2_hint) < std::abs(chosen->filling_angle2 - psi2_hint)) chosen = c;
+    c.gap = e[0] + r2_ * std::cos(psi2) - r2_ - r1_;
+    c.volume = e[3] - cap_volume(r1_, psi1_) - cap_volume(r2_, psi2);
+    const double y2 = r2_ * std::sin(psi2);
+    c.force_boundary2 = y2 * std::sin(psi2 + theta_) - 0.5 * pressure_ * y2 * y2;
+    c.arc_length = s;
+    c.end_mismatch = e[1] - r2_ * std::cos(theta_ + e[2]);
+    return c;
+  }
+
+  // G = y - R2 cos(theta + phi), 0 where a sphere 2 meets the profile at the contact angle; dG/ds.
+  double mismatch(const State& v) const { return v[1] - r2_ * std::cos(theta_ + v[2]); }
+  double mismatch_rate(const State& v) const {
+    return std::sin(v[2]) + r2_ * std::sin(theta_ + v[2]) * (std::cos(v[2]) / v[1] - pressure_);
+  }
+  bool valid(const Bridge& c) const {
+    return c.filling_angle2 > 0 && c.filling_angle2 < pi && c.gap > -0.5 * std::min(r1_, r2_);
+  }
+
+  const Bridge& start_bridge() const { return start_bridge_; }
+  const State& start() const { return start_; }
+  double r1_, r2_, theta_, psi1_, pressure_;
+
+ private:
+  State start_, weight_;
+  Bridge start_bridge_;
+};
+
+// The profile that ends on the first sphere 2 it meets at the contact angle (the first root of G
+// with a gap above -min(R1, R2)/2), nullopt if none.
+std::optional<Bridge> shoot_scaled(double r1, double r2, double theta, double psi1, double pressure) {
+  const Profile p(r1, r2, theta, psi1, pressure);
+  Bridge b = p.start_bridge();
+  std::optional<Bridge> found;
+  double g_prev = p.mismatch(p.start()), rate_prev = p.mismatch_rate(p.start());
+  auto try_root = [&](const State& u, double s, double ta, double tb, double ga, double gb) {
+    auto g_at = [&](double tau) { return p.mismatch(p.step_from(u, tau)); };
+    const double tau = find_root(g_at, ta, tb, ga, gb, 1e-15);
+    const Bridge c = p.ending(b, p.step_from(u, tau), s + tau);
+    if (p.valid(c)) found = c;
   };
-  double g_prev = sphere2(u), rate_prev = sphere2_rate(u);
-  for (int step = 0; step < 100000 && s < s_max; ++step) {
-    double error;
-    State next = dormand_prince(u, h, pressure, &error, weight);
-    if (!(error <= tol)) {  // also for a NaN: the step left the meridian half-plane
-      h *= std::isfinite(error) ? std::max(0.2, 0.9 * std::pow(tol / error, 0.2)) : 0.25;
-      if (h < 1e-14) return chosen;
-      continue;
-    }
-    if (next[1] <= 0 || std::abs(next[2]) > pi) return chosen;  // reached the axis or curled
-    // The point parallel to the axis (the gorge), where phi changes sign: the first one.
-    if (!b.has_gorge && (u[2] < 0) != (next[2] < 0)) {
-      auto phi_at = [&](double tau) { return dormand_prince(u, tau, pressure, nullptr)[2]; };
-      const double tau = find_root(phi_at, 0, h, u[2], next[2], 1e-15);
-      const State g = dormand_prince(u, tau, pressure, nullptr);
-      b.has_gorge = true;
-      b.gorge_radius = g[1];
-      b.force_gorge = invariant(g[1], g[2], pressure);
-    }
-    const double g_next = sphere2(next), rate_next = sphere2_rate(next);
+  p.integrate(20 * std::max(r1, r2), b, [&](const State& u, const State& next, double h, double s) {
+    const double g_next = p.mismatch(next), rate_next = p.mismatch_rate(next);
     if ((g_prev <= 0) != (g_next <= 0) || g_prev == 0) {
-      end_at(0, h, g_prev, g_next);
+      try_root(u, s, 0, h, g_prev, g_next);
     } else if ((rate_prev < 0) != (rate_next < 0)) {
       // G turns inside the step: two roots close together when it crosses zero at its turn.
-      auto rate_at = [&](double tau) { return sphere2_rate(dormand_prince(u, tau, pressure, nullptr)); };
+      auto rate_at = [&](double tau) { return p.mismatch_rate(p.step_from(u, tau)); };
       const double turn = find_root(rate_at, 0, h, rate_prev, rate_next, 1e-15);
-      const double g_turn = sphere2(dormand_prince(u, turn, pressure, nullptr));
-      if ((g_turn <= 0) != (g_prev <= 0)) {
-        end_at(0, turn, g_prev, g_turn);
-        end_at(turn, h, g_turn, g_next);
-      }
+      const double g_turn = p.mismatch(p.step_from(u, turn));
+      if ((g_turn <= 0) != (g_prev <= 0)) try_root(u, s, 0, turn, g_prev, g_turn);
     }
-    if (chosen && std::isnan(psi2_hint)) return chosen;
     g_prev = g_next, rate_prev = rate_next;
-    u = next;
-    s += h;
-    h *= std::min(5.0, 0.9 * std::pow(tol / std::max(error, 1e-300), 0.2));
-    h = std::min(h, 0.05 * std::max(r1, r2));
-  }
-  return chosen;
+    return !found;
+  });
+  return found;
+}
+
+// The profile up to arc length s_end and the bridge it would end there (its end_mismatch is G).
+std::optional<Bridge> profile_to(double r1, double r2, double theta, double psi1, double pressure, double s_end) {
+  const Profile p(r1, r2, theta, psi1, pressure);
+  Bridge b = p.start_bridge();
+  State end = p.start();
+  if (!p.integrate(s_end, b, [&](const State&, const State& next, double, double) { return end = next, true; }))
+    return std::nullopt;
+  return p.ending(b, end, s_end);
 }
 
 // Scales a scaled bridge back by L.
 Bridge unscale(Bridge b, double L) {
   b.gap *= L, b.volume *= L * L * L, b.pressure /= L;
   b.force_boundary1 *= L, b.force_boundary2 *= L, b.force_gorge *= L, b.gorge_radius *= L;
+  b.arc_length *= L, b.end_mismatch *= L;
   return b;
 }
 
@@ -201,18 +244,23 @@ void check_pair(const Pair& p) {
     throw std::invalid_argument("laplace_young: the contact angle must be in [0, pi/2) rad");
 }
 
-// The branch of one volume in the plane (psi1, h), h = H L psi_c^2 (psi_c the contact filling
-// angle: both coordinates are then of order psi_c). Traced by pseudo-arclength continuation along
-// the contour V(psi1, h) = V: a fold of the gap (the rupture) is then a regular point.
+// The branch of one volume: the bridges (psi1, h, s) with G = 0 at the profile's end s and the
+// volume V, h = H L psi_c^2 (psi_c the contact filling angle: psi1, h and s are then of one
+// order). A curve in these three unknowns, traced by pseudo-arclength continuation: the fold of
+// the gap (the rupture) is a regular point on it, and so are the folds of its projection on
+// (psi1, h), where two ends of one profile on two spheres merge (a shooting in (psi1, h) alone
+// stalls there).
 class Tracer {
  public:
-  // A point of the branch: its coordinates, its bridge, the gradient of V there (the corrector's
-  // direction) and the unit tangent (oriented so that the gap grows from contact).
+  using Vec = std::array<double, 3>;
+  // A point of the branch: its unknowns and bridge; the Jacobian of (G, V) there (the corrector's
+  // rows) and the unit tangent, oriented so that the gap grows from contact.
   struct Point {
-    double psi = 0, h = 0;
+    Vec z{};
     Bridge bridge;
-    std::array<double, 2> grad{}, dir{};
-    double psi2_rate = 0;  // d psi2 / d sigma along dir
+    std::array<Vec, 2> jacobian{};
+    Vec dir{};
+    double determinant = 0;  // of [jacobian; dir]: changes sign at a branch point
   };
 
   Tracer(const Pair& pair, double volume) : L_(std::sqrt(pair.radius1 * pair.radius2)) {
@@ -220,7 +268,11 @@ class Tracer {
     if (!(volume > 0)) throw std::invalid_argument("laplace_young: the volume must be positive");
     r1_ = pair.radius1 / L_, r2_ = pair.radius2 / L_, theta_ = pair.contact_angle;
     volume_ = volume / (L_ * L_ * L_);
-    contact_ = contact();
+    try {
+      contact_ = contact();
+    } catch (const std::runtime_error&) {
+      contact_ = contact_by_continuation();
+    }
     scale_ = contact_.filling_angle1 * contact_.filling_angle1;
     lian_ = (1 + 0.5 * theta_) * std::cbrt(volume_);
   }
@@ -232,18 +284,47 @@ class Tracer {
   // tangent; return false to stop there. At the fold visit gets (p, sigma_fold, fold) with
   // fold.bridge the largest gap, and follow returns it; nullopt if visit stopped first.
   std::optional<Bridge> follow(const std::function<bool(const Point&, double, const Point&)>& visit) {
-    Point p = oriented(contact_, {0, 0});
+    Point p = oriented(contact_, {0, 0, 0});
+    const double first_determinant = p.determinant;
     Point before = p;
     double step = 0.05 * contact_.filling_angle1, before_step = 0;
     for (int k = 0; k < 2000; ++k) {
       std::optional<Point> q = advance(p, step);
-      if (std::getenv("LY_DEBUG")) std::fprintf(stderr, "k=%d step=%g psi=%g h=%g D=%g dir=%g,%g q=%d\n", k, step, p.psi, p.h, p.bridge.gap, p.dir[0], p.dir[1], q ? 1 : 0);
+      // A step that turns the tangent by more than ~0.3 rad is retried shorter.
+      std::optional<Point> next;
+      if (q) next = oriented(q->bridge, p.dir, q->z);
+      const bool branch_point = q && !closed_ && (next->determinant > 0) != (p.determinant > 0);
+      if (q && k > 0 && !branch_point && dot(next->dir, p.dir) < 0.95) q.reset();
       if (!q) {
         step *= 0.5;
-        if (step < 1e-9 * contact_.filling_angle1) throw std::runtime_error("laplace_young: the branch cannot be followed");
+        if (step < 1e-9 * contact_.filling_angle1) {
+          // At a branch point the tangent is lost in the differences' noise before the sign of
+          // the determinant turns: a determinant down by 1e3 from contact's is taken as one.
+          if (std::abs(p.determinant) > 1e-3 * std::abs(first_determinant))
+            throw std::runtime_error("laplace_young: the branch cannot be followed");
+          visit(p, 0, p);
+          return p.bridge;
+        }
         continue;
       }
-      if (q->bridge.gap < p.bridge.gap) {
+      if (branch_point) {
+        // A branch point: between equal spheres the asymmetric bridges split off the symmetric
+        // ones there, and the symmetric bridge is taken to rupture (between unequal spheres the
+        // branch point unfolds into a fold of the gap). Located by bisection of the sign.
+        double lo = 0, hi = step;
+        for (int it = 0; it < 40; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          const std::optional<Point> m = advance(p, mid);
+          if (!m) break;
+          ((oriented(m->bridge, p.dir, m->z).determinant > 0) == (p.determinant > 0) ? lo : hi) = mid;
+        }
+        const std::optional<Point> end = advance(p, lo);
+        const Point& e = end ? *end : p;
+        visit(p, lo, e);
+        return e.bridge;
+      }
+      if (monitored(q->bridge) < monitored(p.bridge)) {
+        if (closed_) throw std::runtime_error("laplace_young: the contact bridges stop growing");
         // Passed the fold: the largest gap lies between the point before p and q, searched along
         // that point's tangent (its corrector still converges two steps away).
         const Point& from = k > 0 ? before : p;
@@ -254,75 +335,122 @@ class Tracer {
         return f.bridge;
       }
       if (!visit(p, step, *q)) return std::nullopt;
-      const double moved = q->bridge.gap - p.bridge.gap;
+      const double moved = monitored(q->bridge) - monitored(p.bridge);
       before = p, before_step = step;
-      p = oriented(q->bridge, p.dir);
+      p = *next;
       // Steps of about 1/30 of Lian's rupture gap, never more than doubling.
-      step *= std::clamp(lian_ / 30 / std::max(moved, 1e-300), 0.5, 2.0);
+      // (At contact: steps of about 15 % of the volume.)
+      const double wanted = closed_ ? 0.15 * monitored(q->bridge) : lian_ / 30;
+      step *= std::clamp(wanted / std::max(moved, 1e-300), 0.5, 2.0);
     }
     throw std::runtime_error("laplace_young: the branch did not reach its fold");
   }
 
-  // The bridge at gap D (scaled) on [0, sigma] along p's tangent, where the gap grows from below
-  // D to at least D.
+  // The bridge at gap D (scaled; the volume when tracing at contact) on [0, sigma] along p's
+  // tangent, where the gap grows from below D to at least D.
   Bridge between(const Point& p, double sigma, double gap) {
+    // Bisection: near a branch point the corrector may fail, which counts as overshooting.
     Bridge found = p.bridge;
-    auto miss = [&](double s) {
-      std::optional<Point> q = advance(p, s);
-      if (!q) return nan;
-      found = q->bridge;
-      return q->bridge.gap - gap;
-    };
-    const double f1 = miss(sigma);
-    if (f1 == 0) return found;
-    find_root(miss, 0, sigma, p.bridge.gap - gap, f1, 1e-13 * sigma);
+    double lo = 0, hi = sigma;
+    for (int it = 0; it < 60 && hi - lo > 1e-13 * sigma; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      const std::optional<Point> q = advance(p, mid);
+      if (q && monitored(q->bridge) <= gap) lo = mid, found = q->bridge;
+      else hi = mid;
+    }
     return found;
   }
 
  private:
-  std::optional<Bridge> at(double psi, double h, double psi2_hint) const {
-    return shoot_scaled(r1_, r2_, theta_, psi, h / scale_, psi2_hint);
+  static double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+  std::optional<Bridge> at(const Vec& z) const { return profile_to(r1_, r2_, theta_, z[0], z[1] / scale_, z[2]); }
+  // The two equations, of order 1: G over psi_c and the relative volume error (at contact: the
+  // gap over psi_c). The branch is followed in the other quantity.
+  std::array<double, 2> residual(const Bridge& b) const {
+    return {b.end_mismatch / contact_.filling_angle1, closed_ ? b.gap / contact_.filling_angle1 : b.volume / volume_ - 1};
+  }
+  double monitored(const Bridge& b) const { return closed_ ? b.volume : b.gap; }
+
+  // The contact bridge of a volume that the root searches of contact() miss (a large bridge whose
+  // profile leaves the smaller sphere outwards): the contact bridges followed from a small one.
+  Bridge contact_by_continuation() {
+    const double target = volume_;
+    volume_ = std::min(1e-3, 0.1 * target);
+    contact_ = contact();
+    scale_ = contact_.filling_angle1 * contact_.filling_angle1;
+    closed_ = true;
+    std::optional<Bridge> found;
+    follow([&](const Point& p, double sigma, const Point& q) {
+      if (q.bridge.volume < target) return true;
+      found = between(p, sigma, target);
+      return false;
+    });
+    closed_ = false;
+    volume_ = target;
+    if (!found) throw std::runtime_error("laplace_young: no contact bridge of this volume found");
+    return *found;
   }
 
-  // The point at distance sigma along p's tangent, corrected onto the contour by Newton steps
-  // along p's gradient of V (the contour's normal there).
+  // The point at distance sigma along p's tangent, corrected onto the branch by chord Newton steps
+  // with p's Jacobian and the arclength condition (z - predicted) . dir = 0.
   std::optional<Point> advance(const Point& p, double sigma) const {
-    double psi = p.psi + sigma * p.dir[0], h = p.h + sigma * p.dir[1];
-    const double psi2_hint = p.bridge.filling_angle2 + sigma * p.psi2_rate;
-    const double g2 = p.grad[0] * p.grad[0] + p.grad[1] * p.grad[1];
+    Vec z{p.z[0] + sigma * p.dir[0], p.z[1] + sigma * p.dir[1], p.z[2] + sigma * p.dir[2]};
+    const Vec predicted = z;
+    const auto& J = p.jacobian;
     for (int it = 0; it < 30; ++it) {
-      std::optional<Bridge> b = at(psi, h, psi2_hint);
+      std::optional<Bridge> b = at(z);
       if (!b) return std::nullopt;
-      const double r = b->volume - volume_;
-      if (std::abs(r) <= 1e-10 * volume_) return Point{psi, h, *b, {}, {}, 0};
-      psi -= r * p.grad[0] / g2, h -= r * p.grad[1] / g2;
+      const auto F = residual(*b);
+      if (std::abs(F[0]) <= 1e-12 && std::abs(F[1]) <= 1e-10) return Point{z, *b, {}, {}};
+      const Vec offset{z[0] - predicted[0], z[1] - predicted[1], z[2] - predicted[2]};
+      // Solve [J; dir] delta = -[F; offset . dir] by Cramer's rule.
+      const std::array<Vec, 3> A{J[0], J[1], p.dir};
+      const Vec rhs{-F[0], -F[1], -dot(offset, p.dir)};
+      auto det = [](const std::array<Vec, 3>& m) {
+        return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+               m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+      };
+      const double d = det(A);
+      if (!(std::abs(d) > 0)) return std::nullopt;
+      for (int c = 0; c < 3; ++c) {
+        std::array<Vec, 3> Ac = A;
+        for (int r = 0; r < 3; ++r) Ac[r][c] = rhs[r];
+        z[c] += det(Ac) / d;
+      }
     }
     return std::nullopt;
   }
 
-  // The branch point of bridge b with the gradient of V and the unit tangent, oriented along
-  // previous (or, from contact, so that the gap grows); by central differences.
-  Point oriented(const Bridge& b, const std::array<double, 2>& previous) const {
-    Point p{b.filling_angle1, b.pressure * scale_, b, {}, {}, 0};
+  // The branch point of bridge b (unknowns z, or those of b) with the Jacobian of the residual and
+  // of the gap by central differences, and the tangent: the cross product of the residual's two
+  // gradients, oriented along previous (or, from contact, so that the gap grows).
+  Point oriented(const Bridge& b, const Vec& previous, std::optional<Vec> unknowns = std::nullopt) const {
+    Point p{unknowns ? *unknowns : Vec{b.filling_angle1, b.pressure * scale_, b.arc_length}, b, {}, {}};
     const double d = 1e-6 * contact_.filling_angle1;
-    auto diff = [&](double dpsi, double dh) {
-      const double hint = b.filling_angle2;
-      const std::optional<Bridge> u = at(p.psi + dpsi, p.h + dh, hint), v = at(p.psi - dpsi, p.h - dh, hint);
-      if (!u || !v) {
-        if (std::getenv("LY_DEBUG")) std::fprintf(stderr, "diff fail psi=%.9g h=%.9g H=%.9g d=%g,%g u=%d v=%d hint=%g D=%g\n", p.psi, p.h, p.h / scale_, dpsi, dh, u ? 1 : 0, v ? 1 : 0, hint, b.gap);
-        throw std::runtime_error("laplace_young: no profile beside the branch");
-      }
-      return std::array<double, 3>{(u->volume - v->volume) / (2 * d), (u->gap - v->gap) / (2 * d),
-                                   (u->filling_angle2 - v->filling_angle2) / (2 * d)};
-    };
-    const auto by_psi = diff(d, 0), by_h = diff(0, d);
-    p.grad = {by_psi[0], by_h[0]};
-    const double n = std::hypot(by_psi[0], by_h[0]);
-    p.dir = {-by_h[0] / n, by_psi[0] / n};
-    const bool flip = previous[0] == 0 && previous[1] == 0 ? p.dir[0] * by_psi[1] + p.dir[1] * by_h[1] < 0
-                                                           : p.dir[0] * previous[0] + p.dir[1] * previous[1] < 0;
-    if (flip) p.dir = {-p.dir[0], -p.dir[1]};
-    p.psi2_rate = p.dir[0] * by_psi[2] + p.dir[1] * by_h[2];
+    Vec gap_gradient{};
+    for (int c = 0; c < 3; ++c) {
+      Vec up = p.z, down = p.z;
+      up[c] += d, down[c] -= d;
+      const std::optional<Bridge> u = at(up), v = at(down);
+      if (!u || !v) throw std::runtime_error("laplace_young: no profile beside the branch");
+      const auto fu = residual(*u), fv = residual(*v);
+      p.jacobian[0][c] = (fu[0] - fv[0]) / (2 * d);
+      p.jacobian[1][c] = (fu[1] - fv[1]) / (2 * d);
+      gap_gradient[c] = (monitored(*u) - monitored(*v)) / (2 * d);
+    }
+    const auto& a = p.jacobian[0];
+    const auto& c = p.jacobian[1];
+    Vec t{a[1] * c[2] - a[2] * c[1], a[2] * c[0] - a[0] * c[2], a[0] * c[1] - a[1] * c[0]};
+    const double n = std::sqrt(dot(t, t));
+    for (double& x : t) x /= n;
+    const bool from_contact = previous[0] == 0 && previous[1] == 0 && previous[2] == 0;
+    if (from_contact ? dot(t, gap_gradient) < 0 : dot(t, previous) < 0)
+      for (double& x : t) x = -x;
+    p.dir = t;
+    const auto& j = p.jacobian;
+    p.determinant = j[0][0] * (j[1][1] * t[2] - j[1][2] * t[1]) - j[0][1] * (j[1][0] * t[2] - j[1][2] * t[0]) +
+                    j[0][2] * (j[1][0] * t[1] - j[1][1] * t[0]);
     return p;
   }
 
@@ -412,6 +540,7 @@ class Tracer {
   double L_, r1_ = 1, r2_ = 1, theta_ = 0, volume_ = 0;
   Bridge contact_;
   double scale_ = 1, lian_ = 1;
+  bool closed_ = false;  // tracing the contact bridges (D = 0) in volume
 };
 
 }  // namespace

@@ -29,6 +29,8 @@ struct Bridge {
   double force_gorge = 0;      // at the neck (or bulge), where the profile is parallel to the axis
   bool has_gorge = false;      // false when the profile has no point parallel to the axis
   double gorge_radius = 0;     // y there (0 if none)
+  double arc_length = 0;       // length of the meridian profile from sphere 1 to sphere 2
+  double end_mismatch = 0;     // y - R2 cos(theta + phi) at the end: 0 for a bridge (to round-off)
   double force() const { return force_gorge_or_boundary(); }
   double force_gorge_or_boundary() const { return has_gorge ? force_gorge : force_boundary1; }
 };

@@ -12,8 +12,8 @@ struct Axis {
 };
 
 inline constexpr Axis ratio{5, 1.0, 2.0};            // R_large / R_small
-inline constexpr Axis log_volume{15, -3.2, -0.4};    // log10 of V / (R1 R2)^(3/2)
-inline constexpr Axis angle{6, 0.0, 0.25};           // contact angle, rad
+inline constexpr Axis log_volume{17, -3.2, 0.0};     // log10 of V / (R1 R2)^(3/2)
+inline constexpr Axis angle{8, 0.0, 0.7};            // contact angle, rad (0.7: 40.1 degrees)
 inline constexpr Axis gap{17, 0.0, 1.0};             // xi: D = D_rupture sin^2(pi xi / 2)
 
 inline constexpr int force_size = ratio.nodes * log_volume.nodes * angle.nodes * gap.nodes;
