@@ -28,6 +28,7 @@ KAPPA = 0.4  # N/m, the paper's Table 1; theta = 0, so gamma = kappa / 2 pi
 GAMMA = KAPPA / (2 * math.pi)
 # The paper's pairs (d = 1 and 2 mm spheres: r = 1, 1.5, 2 from a 1 mm sphere) and volumes.
 RADII = [(0.5e-3, 0.5e-3), (0.5e-3, 0.75e-3), (0.5e-3, 1.0e-3)]
+TABLE_ONLY = [(1.0e-3, 1.0e-3)]  # the 2 mm pair: in the table of errors, not in the crowded figure
 VOLUMES = [1e-12, 1e-11, 1e-10]
 
 
@@ -62,12 +63,12 @@ def main():
     ap.add_argument("--points", type=int, default=25)
     args = ap.parse_args()
 
-    cases = []
-    for r1, r2 in RADII:
+    cases, extra = [], []
+    for r1, r2 in RADII + TABLE_ONLY:
         for v in VOLUMES:
             g, f = solver_curve(args.solver, r1, r2, v, args.points)
-            cases.append((r1, r2, v, g, f))
-    c_all = fit_c(cases)
+            (cases if (r1, r2) in RADII else extra).append((r1, r2, v, g, f))
+    c_all = fit_c(cases + extra)
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -80,7 +81,7 @@ def main():
         R = math.sqrt(r1 * r2)
         lam = paper_law(g, r1, r2, v, 0.9)[1]
         ax[1].plot(g / lam, f / (KAPPA * R), "o", mfc="none", color=col, ms=4)
-    x = np.linspace(0, 8, 200)
+    x = np.linspace(0, 4.5, 200)
     ax[1].plot(x, np.exp(-x), "k-", lw=1, label="exp(−δn/λ), c = 0.9")
     ax[0].set_xlabel("gap δn (mm)")
     ax[0].set_ylabel("capillary force (mN)")
@@ -98,7 +99,7 @@ def main():
     print(f"c fitted to all cases: {c_all:.3f} (the paper: 0.9)\n")
     print("| R1 (mm) | R2 (mm) | V (m³) | LY force at contact (mN) | κR (mN) | κR error | c fitted | rupture gap / V^(1/3) |")
     print("|---|---|---|---|---|---|---|---|")
-    for (r1, r2, v, g, f) in cases:
+    for (r1, r2, v, g, f) in cases + extra:
         kr = KAPPA * math.sqrt(r1 * r2)
         c_case = fit_c([(r1, r2, v, g, f)])
         print(f"| {r1 * 1e3:.2f} | {r2 * 1e3:.2f} | {v:.0e} | {f[0] * 1e3:.4f} | {kr * 1e3:.4f} | "

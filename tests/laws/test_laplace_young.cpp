@@ -8,9 +8,7 @@
 
 #include <cmath>
 #include <numbers>
-#include <random>
 #include <stdexcept>
-#include <vector>
 
 namespace ly = granframe::laplace_young;
 
@@ -97,8 +95,8 @@ TEST_CASE("Laplace-Young table: the shipped nodes are the solver's", "[laplace_y
   // A table out of date with the solver fails here: regenerate it with `granframe_laplace_young table`.
   namespace ax = ly::axes;
   const ly::Table& table = ly::Table::shipped();
-  for (auto [i, j, k] : {std::array<int, 3>{0, 0, 0}, {2, 7, 3}, {4, 14, 5}}) {
-    const double r = ax::ratio.at(i), lv = ax::log_volume.at(j), theta = ax::angle.at(k);
+  for (auto [i, j, k] : {std::array<int, 3>{0, 0, 0}, {3, 7, 3}, {8, 14, 5}}) {
+    const double r = ax::size_ratio_at(i), lv = ax::log_volume.at(j), theta = ax::angle.at(k);
     const ly::Pair pair{1 / std::sqrt(r), std::sqrt(r), theta};
     const double volume = std::pow(10.0, lv), end = ly::rupture_gap(pair, volume);
     CHECK(table.rupture_at(r, lv, theta) == Approx(end / std::cbrt(volume)).epsilon(1e-9));
@@ -109,30 +107,13 @@ TEST_CASE("Laplace-Young table: the shipped nodes are the solver's", "[laplace_y
 
 TEST_CASE("Laplace-Young table: within 1 % of the solver between its nodes (the largest error reported)",
           "[laplace_young][table]") {
-  // The paper's range: pairs of 1-2 mm spheres, V = 1e-12 ... 1e-10 m^3, theta = 0 ... 40 degrees,
-  // at random (points off the nodes), and random gaps up to rupture.
-  std::mt19937 rng(23);
-  std::uniform_real_distribution<double> unit(0, 1);
-  const ly::Table& table = ly::Table::shipped();
-  double worst_force = 0, worst_rupture = 0;
-  for (int n = 0; n < 8; ++n) {
-    const double r1 = 0.5e-3 * (1 + unit(rng)), r2 = 0.5e-3 * (1 + unit(rng));
-    const double volume = std::pow(10.0, -12 + 2 * unit(rng)), theta = 40 * std::numbers::pi / 180 * unit(rng);
-    const ly::Pair pair{r1, r2, theta};
-    REQUIRE_FALSE(table.outside(r1, r2, theta, volume));
-    const double end = ly::rupture_gap(pair, volume);
-    worst_rupture = std::max(worst_rupture, std::abs(table.rupture_gap(r1, r2, theta, volume) / end - 1));
-    std::vector<double> gaps{0.0};
-    for (int k = 0; k < 5; ++k) gaps.push_back(0.995 * end * unit(rng));
-    const auto bridges = ly::solve_at_gaps(pair, volume, gaps);
-    for (std::size_t k = 0; k < gaps.size(); ++k) {
-      REQUIRE(bridges[k]);
-      worst_force = std::max(worst_force, std::abs(table.force(r1, r2, theta, volume, gaps[k]) / bridges[k]->force() - 1));
-    }
-  }
-  WARN("table against the solver: largest force error " << worst_force << ", rupture gap " << worst_rupture);
-  CHECK(worst_force <= 0.01);
-  CHECK(worst_rupture <= 0.01);
+  // The paper's range at random (`granframe_laplace_young check 80` measures 880 points: docs/laws.md).
+  const ly::TableError e = ly::compare_with_solver(8, 23);
+  WARN("table against the solver at " << e.points << " points: largest force error " << e.force_largest << " (mean "
+                                      << e.force_mean << "), rupture gap " << e.rupture_largest);
+  CHECK(e.points == 88);
+  CHECK(e.force_largest <= 0.01);
+  CHECK(e.rupture_largest <= 0.01);
 }
 
 TEST_CASE("Laplace-Young table: outside its range it says so and gives no number", "[laplace_young][table]") {

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <span>
 #include <string>
 
 namespace granframe::capillary {
@@ -26,10 +27,10 @@ struct Coordinates {
 Coordinates coordinates_of(double ri, double rj, double volume) {
   const double ratio = ri > rj ? ri / rj : rj / ri;
   const double lv = std::log10(volume / std::pow(ri * rj, 1.5));
-  const auto& a = ly::axes::ratio;
+  const double largest = ly::axes::largest_size_ratio;
   const auto& b = ly::axes::log_volume;
-  const bool inside = ratio <= a.last * (1 + 1e-12) && lv >= b.first - 1e-12 && lv <= b.last + 1e-12;
-  return {std::clamp(ratio, a.first, a.last), std::clamp(lv, b.first, b.last), inside};
+  const bool inside = ratio <= largest * (1 + 1e-12) && lv >= b.first - 1e-12 && lv <= b.last + 1e-12;
+  return {std::min(ratio, largest), std::clamp(lv, b.first, b.last), inside};
 }
 
 }  // namespace
@@ -63,12 +64,18 @@ class LaplaceYoung final : public BridgeLaw {
     for (int i = 0; i < ly::axes::ratio.nodes; ++i)
       for (int j = 0; j < ly::axes::log_volume.nodes; ++j)
         largest_rupture_ratio_ = std::max(largest_rupture_ratio_,
-                                          table().rupture_at(ly::axes::ratio.at(i), ly::axes::log_volume.at(j), contact_angle_));
+                                          table().rupture_at(ly::axes::size_ratio_at(i), ly::axes::log_volume.at(j), contact_angle_));
   }
 
   void setup(Context& ctx) override {
     BridgeLaw::setup(ctx);
     bridge_volume_slot_ = ctx.pairs.register_state("bridge_volume", 0.0);
+    if (cache_) {  // the columns BridgeLaw::setup registered for cache_shape
+      std::string prefix = name();
+      std::replace(prefix.begin(), prefix.end(), '/', '_');
+      cached_volume_slot_ = ctx.pairs.register_state(prefix + ".cached_volume", 0.0);
+      rupture_slot_ = ctx.pairs.register_state(prefix + ".rupture_gap", 0.0);
+    }
     outside_ = 0;
     warned_ = false;
   }
@@ -81,13 +88,26 @@ class LaplaceYoung final : public BridgeLaw {
     ContactTable& t = b.table;
     const auto volume = std::as_const(t).state(bridge_volume_slot_);
     const auto& radius = ctx.particles.radius;
+    std::span<double> cached, gaps;
+    if (cache_) {
+      cached = t.state(cached_volume_slot_), gaps = t.state(rupture_slot_);
+      if (cache_stale_) std::fill(cached.begin(), cached.end(), 0.0), cache_stale_ = false;
+    }
     for (std::size_t c = b.begin; c < b.end; ++c) {
       const double v = volume[c];
       if (!(v > 0.0) || !applies(ctx, b, c)) continue;
       const double ri = radius[t.i[c]], rj = radius[t.j[c]];
       const Coordinates at = coordinates_of(ri, rj, v);
       if (!at.inside) note_outside(ctx, ri, rj, v);
-      const double rupture = table().rupture_at(at.ratio, at.log_volume, contact_angle_) * std::cbrt(v);
+      // The rupture gap, cached with the volume it is for when cache_shape (a new or changed bridge
+      // looks it up again, and a stage that sets a parameter clears the cache).
+      double rupture;
+      if (cache_) {
+        if (cached[c] != v) gaps[c] = rupture_of(at, v), cached[c] = v;
+        rupture = gaps[c];
+      } else {
+        rupture = rupture_of(at, v);
+      }
       const double gap = t.gap[c];
       if (gap > rupture) continue;  // ruptured: left inactive, the liquid takes the volume back
       const double xi = gap <= 0 ? 0.0 : 2 / std::numbers::pi * std::asin(std::sqrt(gap / rupture));
@@ -101,7 +121,7 @@ class LaplaceYoung final : public BridgeLaw {
  protected:
   BridgeShape shape(double volume, double ri, double rj) const override {
     const Coordinates at = coordinates_of(ri, rj, volume);
-    const double rupture = table().rupture_at(at.ratio, at.log_volume, contact_angle_) * std::cbrt(volume);
+    const double rupture = rupture_of(at, volume);
     const double scale = two_pi_gamma_ * std::sqrt(ri * rj);
     const double f0 = table().force_at(at.ratio, at.log_volume, contact_angle_, 0.0);
     // The decay rate d ln F / dD at contact, over a small first step of the table's gap coordinate.
@@ -115,6 +135,9 @@ class LaplaceYoung final : public BridgeLaw {
 
  private:
   static const ly::Table& table() { return ly::Table::shipped(); }
+  double rupture_of(const Coordinates& at, double volume) const {
+    return table().rupture_at(at.ratio, at.log_volume, contact_angle_) * std::cbrt(volume);
+  }
 
   void note_outside(Context& ctx, double ri, double rj, double volume) {
     ++outside_;
@@ -126,7 +149,7 @@ class LaplaceYoung final : public BridgeLaw {
   }
 
   double two_pi_gamma_ = 0, largest_rupture_ratio_ = 0;
-  int bridge_volume_slot_ = -1;
+  int bridge_volume_slot_ = -1, cached_volume_slot_ = -1, rupture_slot_ = -1;
   std::uint64_t outside_ = 0;  // bridge-steps outside the table so far
   bool warned_ = false;
 };

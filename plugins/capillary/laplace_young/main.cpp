@@ -1,6 +1,7 @@
 // granframe_laplace_young: the Laplace-Young solver from the command line. Writes the shipped
 // table (`table`) and gives tools/plot_laplace_young.py its bridges (`curve`, `rupture`, `solve`).
 #include "solver.hpp"
+#include "table.hpp"
 #include "table_axes.hpp"
 
 #include <cmath>
@@ -21,6 +22,7 @@ int usage() {
                "       granframe_laplace_young curve R1 R2 THETA V N      (N gaps from contact to rupture)\n"
                "       granframe_laplace_young rupture R1 R2 THETA V\n"
                "       granframe_laplace_young solve R1 R2 THETA V D\n"
+               "       granframe_laplace_young check N                    (the table against the solver)\n"
                "lengths in one unit (results in it), THETA in rad; forces are F/(2 pi gamma)\n");
   return 2;
 }
@@ -37,7 +39,7 @@ void write_table() {
   for (int i = 0; i < ax::ratio.nodes; ++i)
     for (int j = 0; j < ax::log_volume.nodes; ++j)
       for (int k = 0; k < ax::angle.nodes; ++k) {
-        const double r = ax::ratio.at(i), volume = std::pow(10.0, ax::log_volume.at(j));
+        const double r = ax::size_ratio_at(i), volume = std::pow(10.0, ax::log_volume.at(j));
         const Pair pair{1 / std::sqrt(r), std::sqrt(r), ax::angle.at(k)};  // sqrt(R1 R2) = 1
         const double end = rupture_gap(pair, volume);
         std::vector<double> gaps;
@@ -76,6 +78,12 @@ int main(int argc, char** argv) {
   try {
     if (command == "table" && argc == 2) {
       write_table();
+      return 0;
+    }
+    if (command == "check" && argc == 3) {
+      const TableError e = compare_with_solver(std::atoi(argv[2]), 2026);
+      std::printf("%d points: force error largest %.3e, mean %.3e; rupture gap error largest %.3e\n", e.points,
+                  e.force_largest, e.force_mean, e.rupture_largest);
       return 0;
     }
     if (argc < 6) return usage();

@@ -325,13 +325,18 @@ class Tracer {
       }
       if (monitored(q->bridge) < monitored(p.bridge)) {
         if (closed_) throw std::runtime_error("laplace_young: the contact bridges stop growing");
-        // Passed the fold: the largest gap lies between the point before p and q, searched along
-        // that point's tangent (its corrector still converges two steps away).
-        const Point& from = k > 0 ? before : p;
-        const double reach = k > 0 ? 1.2 * (before_step + step) : step;
+        // Passed the fold: the largest gap lies between the point before p and q. Searched along
+        // the tangents of both (that of the point before p reaches behind p, but where the branch
+        // turns fast its corrector may not converge so far): the larger maximum.
         double sigma = 0;
-        const Point f = fold(from, reach, &sigma);
-        visit(from, sigma, f);
+        Point f = fold(p, step, &sigma);
+        const Point* base = &p;
+        if (k > 0) {
+          double sigma_before = 0;
+          const Point g = fold(before, 1.2 * (before_step + step), &sigma_before);
+          if (g.bridge.gap > f.bridge.gap) f = g, sigma = sigma_before, base = &before;
+        }
+        visit(*base, sigma, f);
         return f.bridge;
       }
       if (!visit(p, step, *q)) return std::nullopt;

@@ -41,8 +41,8 @@ struct Bridge {
 // curls before meeting a sphere 2 with a gap above -min(R1, R2)/2.
 std::optional<Bridge> shoot(const Pair& pair, double psi1, double pressure);
 
-// The bridge of volume V at gap D >= 0 on the stable branch (the one that holds at contact),
-// nullopt when D is beyond the rupture gap of V.
+// The bridge of volume V at gap D >= 0 on the branch that holds at contact, nullopt when D is
+// beyond the rupture gap of V.
 std::optional<Bridge> solve(const Pair& pair, double gap, double volume);
 
 // The bridges of volume V at several gaps, from one trace of the branch (nullopt beyond rupture).
@@ -51,10 +51,11 @@ std::vector<std::optional<Bridge>> solve_at_gaps(const Pair& pair, double volume
 // The bridge of volume V at contact (D = 0).
 Bridge solve_at_contact(const Pair& pair, double volume);
 
-// The stable branch of volume V from contact to its end: the rupture gap is the largest gap
-// with a solution (the fold of the branch, where it meets the unstable one).
+// The branch of volume V from contact to its end, the rupture gap: the largest gap with a
+// solution (the fold of the branch, where the stable bridge meets the unstable one) or, between
+// equal spheres, an earlier branch point where asymmetric bridges split off the symmetric ones.
 struct Branch {
-  std::vector<Bridge> points;  // contact first, gaps increasing, the last at the fold
+  std::vector<Bridge> points;  // contact first, gaps increasing, the last at the end
   double rupture_gap = 0;
 };
 Branch trace(const Pair& pair, double volume);

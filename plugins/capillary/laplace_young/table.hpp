@@ -7,8 +7,8 @@
 
 namespace granframe::laplace_young {
 
-// Coordinates of the table: size ratio r = R_large/R_small, v = V/(R1 R2)^(3/2) (on a log10
-// axis), contact angle theta, and the gap as xi with D = D_rupture sin^2(pi xi/2): nodes close
+// Coordinates of the table: size ratio r = R_large/R_small (as rho = sqrt(log2 r), table_axes.hpp),
+// v = V/(R1 R2)^(3/2) (on a log10 axis), contact angle theta, and the gap as xi with D = D_rupture sin^2(pi xi/2): nodes close
 // together at contact, where the force falls fastest, and at rupture, where it ends with a
 // square root in D (smooth in xi).
 // Values: ln of F/(2 pi gamma sqrt(R1 R2)) at each node (smoother than the force itself, which
@@ -25,11 +25,20 @@ class Table {
   // 0 beyond the rupture gap. Inside the table only (throws std::out_of_range).
   double force(double radius1, double radius2, double contact_angle, double volume, double gap) const;
 
-  // Cubic interpolation in every coordinate of the table, at the coordinates themselves
-  // (force_at: the logarithm).
+  // Cubic interpolation in every coordinate of the table, at the size ratio, log10 v, theta and xi
+  // (force_at: the logarithm of the force).
   double force_at(double ratio, double log_volume, double contact_angle, double xi) const;
   double rupture_at(double ratio, double log_volume, double contact_angle) const;
   std::string range() const;
 };
+
+// The table against the solver at random points of the paper's range (pairs of 1-2 mm spheres,
+// V = 1e-12 ... 1e-10 m^3, theta = 0 ... 40 degrees), none on the nodes: at each, contact and 10
+// random gaps up to rupture. Relative errors.
+struct TableError {
+  int points = 0;
+  double force_largest = 0, force_mean = 0, rupture_largest = 0;
+};
+TableError compare_with_solver(int cases, unsigned seed);
 
 }  // namespace granframe::laplace_young
