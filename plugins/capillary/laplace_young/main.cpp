@@ -28,7 +28,7 @@ int usage() {
 }
 
 void print(const Bridge& b) {
-  std::printf("%.12e %.12e %.12e %.12e %.12e %.12e %.12e %.12e %d\n", b.gap, b.force_gorge_or_boundary(),
+  std::printf("%.12e %.12e %.12e %.12e %.12e %.12e %.12e %.12e %d\n", b.gap, b.force(),
               b.force_boundary1, b.force_boundary2, b.volume, b.filling_angle1, b.filling_angle2, b.pressure,
               b.has_gorge ? 1 : 0);
 }
@@ -50,7 +50,7 @@ void write_table() {
         const auto bridges = solve_at_gaps(pair, volume, gaps);
         for (const auto& b : bridges) {
           if (!b) throw std::runtime_error("table: a node without a bridge");
-          force.push_back(std::log(b->force_gorge_or_boundary()));
+          force.push_back(std::log(b->force()));
         }
         rupture.push_back(end / std::cbrt(volume));
         std::fprintf(stderr, "r %g  log10 v %g  theta %g: rupture %.6f V^(1/3)\n", r, ax::log_volume.at(j),

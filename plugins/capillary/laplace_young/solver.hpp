@@ -31,8 +31,8 @@ struct Bridge {
   double gorge_radius = 0;     // y there (0 if none)
   double arc_length = 0;       // length of the meridian profile from sphere 1 to sphere 2
   double end_mismatch = 0;     // y - R2 cos(theta + phi) at the end: 0 for a bridge (to round-off)
-  double force() const { return force_gorge_or_boundary(); }
-  double force_gorge_or_boundary() const { return has_gorge ? force_gorge : force_boundary1; }
+  // The gorge value, or where the profile has no gorge the boundary one.
+  double force() const { return has_gorge ? force_gorge : force_boundary1; }
 };
 
 // Integrates the profile that leaves sphere 1 (centre at the origin) at filling angle psi1 with
