@@ -19,7 +19,7 @@ option(GRANFRAME_FUZZ "Build the libFuzzer target of the scene loader, tests/fuz
 # Value-safe floating-point options (IEEE results unchanged, no reassociation): nothing here reads
 # errno after a math call or the FP exception flags, and without them std::sqrt carries an errno
 # branch and a possible call, and a select between a division and 0 cannot be made branch-free,
-# which kept the contact loops scalar (docs/performance.md).
+# which kept the contact loops scalar (docs/performance.md, "Vector levels").
 # -ffp-contract=off: no a*b+c fused into one FMA (rounded once instead of twice), so that the
 # kernels simd.hpp compiles for AVX2/AVX-512 give the baseline build's numbers bit for bit (Clang
 # contracts by default). It is also an interface option of the SDK, for plugins built outside.
@@ -51,9 +51,9 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 # The OpenMP runtime every target links (one per process): with GCC, LLVM's libomp where it is
 # installed (Debian's libomp-dev, which tools/setup.sh installs), else GCC's libgomp. GCC's code
 # calls the GOMP_ entry points, which libomp provides under the same symbol versions; its
-# parallel regions and barriers cost half of libgomp's on the 2-core VM, whose barrier makes a
-# futex call at every region (bench/omp_loop.cpp; docs/performance.md, eleventh round: the
-# 2-thread step -5 %). `-DGRANFRAME_OPENMP_RUNTIME=gnu` keeps libgomp.
+# barrier spins where libgomp's makes a futex call at every region, and a step has a dozen
+# regions (bench/omp_loop.cpp; docs/performance.md, "Threads and their share plan").
+# `-DGRANFRAME_OPENMP_RUNTIME=gnu` keeps libgomp.
 set(GRANFRAME_OPENMP_RUNTIME "auto" CACHE STRING "OpenMP runtime with GCC: auto (llvm if found), llvm or gnu")
 set_property(CACHE GRANFRAME_OPENMP_RUNTIME PROPERTY STRINGS auto llvm gnu)
 add_library(granframe_openmp INTERFACE)

@@ -50,8 +50,8 @@ inline std::size_t select_bridges(const double* __restrict vol, const double* __
 
 #if GRANFRAME_SIMD_ROWS
 // The same at AVX-512, eight rows at a time (the scalar loop above is a chain of compares and
-// byte stores the compiler keeps scalar: about three quarters of this law's time in perf, docs/performance.md,
-// ninth round). `open` needs room for 8 entries past the last one written. Call only where
+// byte stores the compiler keeps scalar, and most of this law's time). `open` needs room for 8
+// entries past the last one written. Call only where
 // simd::level() is avx512.
 __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,bmi2"))) inline std::size_t select_bridges_avx512(
     const double* __restrict vol, const double* __restrict gap, const double* __restrict at_contact,
@@ -177,8 +177,8 @@ void BridgeLaw::compute_bridges(const Law& law, Context& ctx, ContactBatch& b) {
       std::uint8_t* active = t.active.data();
       const Index *ti = t.i.data(), *tj = t.j.data();
       // Per block of rows, in loops without a data-dependent branch (whether a bridge is open,
-      // closed or ruptured is a coin toss the predictor loses; the branchy loop was 235 us of the
-      // wet 8000-sphere step, docs/performance.md): the rows whose bridge spans an open gap are
+      // closed or ruptured is a coin toss the predictor loses, and each miss exposes an
+      // exponential's latency): the rows whose bridge spans an open gap are
       // listed and their attractions (an exponential each) computed in a loop of independent
       // calls that the core overlaps; then every row subtracts its part, 0.0 for rows without a
       // bonded bridge (which changes no bit), so the numbers are those of a plain loop.

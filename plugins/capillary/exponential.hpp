@@ -1,8 +1,8 @@
 // exp(x) for the capillary laws, one value at a time and eight at a time at AVX-512, with the
 // same bits either way, so the wet packing still evolves bit for bit the same at every vector
 // level (tests/unit/test_thread_determinism.cpp; this function: tests/laws/test_capillary_exponential.cpp).
-// glibc's exp is a call per value that no loop vectorises (about 5 % of the wet 8000-sphere step
-// in perf, docs/performance.md, twelfth round).
+// glibc's exp is a call per value that no loop vectorises (docs/performance.md, "The fused
+// force pass").
 //
 // Method: x = n ln2 + r with n = nearest(x / ln2), |r| <= ln2 / 2 (ln2 split in two, Cody and
 // Waite, so x - n ln2_hi is exact), exp(r) by its Taylor series to r^13 (truncation below 1e-17)

@@ -58,8 +58,8 @@ __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t scaled_exponent
 void Richefeu::attractions(const double* at_contact, const double* decay, const double* gap, const std::uint32_t* open,
                            std::size_t n_open, std::size_t block, double* take, bool wide) const {
   // The open rows' values staged contiguously by plain loads (this function is compiled for the
-  // baseline, so not into gathers, which were slower than glibc's exp: docs/performance.md,
-  // twelfth round), the exponentials eight at a time, the results stored back row by row.
+  // baseline, so not into gathers, which this CPU microcodes), the exponentials eight at a time,
+  // the results stored back row by row.
   constexpr std::size_t chunk = 256;
   alignas(64) double scale[chunk], x[chunk], out[chunk];
   for (std::size_t from = 0; from < n_open; from += chunk) {

@@ -385,7 +385,7 @@ class ViscousCoulomb final : public Interaction {
           if (wide) {
             simd::gather_rows3_avx512(normal, list, b, m, n);
             simd::gather_rows3_avx512(rel_v, list, b, m, v);
-          } else {  // both columns in one loop: two gather_rows3 passes measured 4 % slower at AVX2
+          } else {  // both columns in one loop, which beats two gather_rows3 passes at AVX2
             for (std::size_t k = 0; k < m; ++k) {
               const std::size_t c = list ? list[b + k] : b + k;
               for (int a = 0; a < 3; ++a) {
@@ -531,10 +531,10 @@ class ViscousCoulomb final : public Interaction {
 
   // The list saves the rows out of overlap but reads the others through it, one at a time; over
   // every row the block kernel loads whole rows (simd_rows.hpp) and stores them contiguously,
-  // at AVX-512 eight rows at a time in registers (slide_rows_avx512). Measured (docs/
-  // performance.md, tenth round), one thread, per row visited: the list costs 2.6-2.9 times the
-  // register kernel's row at AVX-512 (break-even near 35 % of the rows in overlap), about 1.65
-  // times the block kernel's at AVX2 (near 60 %), 1.3 times at the baseline (near 75 %).
+  // at AVX-512 eight rows at a time in registers (slide_rows_avx512). A listed row costs more
+  // than a row of the whole-table loop, the more so the wider the vectors, so the list pays
+  // only below a share of rows in overlap that falls with the level: the break-evens below
+  // (docs/performance.md, "The fused force pass").
   bool listing_pays(std::size_t overlapping, std::size_t rows) const {
     if (loop_ != Loop::automatic) return loop_ == Loop::overlapping;
     const simd::Level level = simd::level();
@@ -561,7 +561,7 @@ class ViscousCoulomb final : public Interaction {
   // branch is taken as R, within |gap|/2R of the mid-overlap point); 0 if its motion is imposed.
   // The counts are kept from step to step: between neighbour builds only the rows whose overlap
   // began or ended change them, a few per step in a dense packing, where counting every row
-  // again was a pass of random increments over the table (docs/performance.md, seventh round).
+  // again would be a pass of random increments over the table.
   // Integer counts: the same compliances as a recount, for any thread count.
   // Returns whether the friction loop runs over the list of the pair table's rows in overlap,
   // brought up to date here (lists(), listing_pays()).

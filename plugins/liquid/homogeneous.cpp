@@ -411,7 +411,7 @@ void Homogeneous::rupture_bridges(Context& ctx) {
 
 std::size_t Homogeneous::rows_naming_touched(const ContactTable& t) {
   // One branch-free pass over the indices: an event touches a few spheres, and two passes over
-  // every row per event were the liquid's largest cost (docs/performance.md).
+  // every row per event would cost the liquid more than the rest of its work.
   const std::size_t m = t.size();
   if (receives_.size() != pending_.size()) receives_.assign(pending_.size(), 0);
   for (Index i : touched_) receives_[i] = 1;
@@ -572,8 +572,8 @@ double column_sum(std::span<const double> x) {
 void Homogeneous::check_budget(const Context& ctx) {
   // The bridges are summed again only if someone took their column for writing or the rows
   // changed since the last check (ContactTable::state_version, generation): otherwise their sum
-  // is the one checked then, and most steps skip the pass over every row (its cost:
-  // docs/performance.md, the liquid's check). The films have no version: summed every time.
+  // is the one checked then, and most steps skip the pass over every row (docs/performance.md,
+  // "Output, guards and checks"). The films have no version: summed every time.
   const ContactTable& t = ctx.pairs;
   const bool bridges_unchanged = checked_step_ >= 0 && checked_generation_ == t.generation() &&
                                  checked_version_ == t.state_version(volume_slot_);

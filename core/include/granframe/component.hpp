@@ -210,7 +210,7 @@ class Interaction : public Component {
   // (`earlier`, in stack order; bit k for earlier[k]) it computes in its own pass over the pair
   // table this step, from their normal_form(). The kernel skips their compute() on the pair
   // table (on the wall table they run as usual). One pass instead of three saves re-reading the
-  // contact columns (docs/performance.md, eighth round). Default: none.
+  // contact columns (docs/performance.md, "The fused force pass"). Default: none.
   virtual std::uint64_t absorb(const Context& ctx, std::span<Interaction* const> earlier) { return 0; }
 
   // The pair table's force columns, as bits of a mask.

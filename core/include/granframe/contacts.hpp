@@ -77,7 +77,8 @@ class ContactTable {
   // thread_rows[k+1])): the rows whose sphere i it moves, so that a row's columns stay on the
   // core that computes its geometry and assembles its force. Empty with one thread. A law's
   // loop over the table follows it through simd::for_shares; any split gives the same numbers,
-  // this one saves moving cache lines between cores (docs/performance.md, fifth round).
+  // this one saves moving cache lines between cores (docs/performance.md, "Threads and their
+  // share plan").
   std::vector<std::size_t> thread_rows;
 
   // --- state columns -------------------------------------------------------------------

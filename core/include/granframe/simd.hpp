@@ -6,9 +6,9 @@
 // vector square roots, divisions, products, sums, min/max and selects round exactly as their
 // scalar forms do. tests/unit/test_simd.cpp runs scenes at every level and compares bit for bit.
 //
-// Why: a contact law's square roots and divisions are throughput-bound. One core retires one
-// scalar sqrt + division pair every ~3 ns here, and the same pair for 8 rows in the same time as
-// AVX-512 (docs/performance.md). Random reads of particle j keep a whole law loop from
+// Why: a contact law's square roots and divisions are throughput-bound, and a vector unit
+// retires a pair for eight rows in about the time a scalar pair takes (docs/performance.md,
+// "Vector levels"). Random reads of particle j keep a whole law loop from
 // vectorising, so a block kernel first gathers its rows into small local arrays (scalar),
 // then does the arithmetic over them (vectorised), then stores.
 #pragma once
@@ -97,8 +97,8 @@ inline bool covers(const std::vector<std::size_t>& shares, std::size_t begin, st
 // kernel(first, last) called once per thread on its part of [begin, end) (any length): the
 // parts of `shares` when it covers exactly that range with at least two parts, else equal
 // contiguous parts when the range has more than `parallel_above` rows, else one call. For plain
-// loops over a range, compiled as the caller is (no vector level: measured, the damping and
-// elastic loops ran slower inside the level wrappers than auto-vectorised in place).
+// loops over a range, compiled as the caller is (no vector level: a short law loop the compiler
+// vectorises in place loses more in the level wrappers than it gains).
 template <class Kernel>
 void for_ranges(std::size_t begin, std::size_t end, std::size_t parallel_above, const std::vector<std::size_t>& shares,
                 const Kernel& kernel) {

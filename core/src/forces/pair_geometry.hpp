@@ -124,7 +124,7 @@ struct JPrefetch {
 
 // Rows [b, e) of the pair table with AVX-512 instructions: eight rows at a time, each sphere's
 // three components loaded as one vector and transposed in registers, where the staged block
-// kernel moves every component through memory one by one (docs/performance.md, ninth round).
+// kernel moves every component through memory one by one (docs/performance.md, "Vector levels").
 // The same operations in the same order as row_geometry, lane by lane: the same bits. Clears
 // the rows' force slots as the block kernel does (clear_forces). Call only where simd::level() is avx512.
 void rows_avx512(const RowInputs& in, const RowOutputs& out, std::size_t b, std::size_t e, GhostCursor* ghost,

@@ -39,8 +39,7 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
   const __m512d half = _mm512_set1_pd(0.5), one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
   std::size_t c = b;
   // A ghost record was written by the other core in this step: its read waits for the line to
-  // come over, so the record of the ghost row eight ahead is asked for now (geometry at 2
-  // threads -1 to -5 %: docs/performance.md, tenth round).
+  // come over, so the record of the ghost row eight ahead is asked for now.
   constexpr std::uint32_t kGhostAhead = 8;
   for (; c + 8 <= e; c += 8) {
     if constexpr (Ghosts)
@@ -50,9 +49,9 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) void rows(const RowInp
         _mm_prefetch(reinterpret_cast<const char*>(record + 8), _MM_HINT_T0);
       }
     // Sphere j mostly lies a few dozen spheres on from i in the sorted order, in lines the
-    // hardware has not fetched yet; with the arrays beyond L2, asking for all four (x, v, w,
-    // radius) two groups ahead took 28 % off the geometry at 216 000 spheres (docs/performance.md,
-    // thirteenth round). Prefetching only the rows whose j lies far from i had not helped.
+    // hardware has not fetched yet: with the arrays beyond L2, all four (x, v, w, radius) are
+    // asked for two groups ahead, for every row, since the near rows miss as much as the far
+    // ones (docs/performance.md, "Prefetching sphere j").
     if constexpr (Prefetch)
       if (c + prefetch.ahead + 8 <= prefetch.rows_end)
         for (int k = 0; k < 8; ++k) {

@@ -64,7 +64,7 @@ __attribute__((always_inline)) inline void add_row(const PairForceColumns& cols,
 // `foreign` (another share's sphere gets it through its owner's hand-over). The same additions
 // in the same order as the scalar loop: eight rows' loads computed at once in vectors, then
 // each active row's six values added to each sum as one four-wide and one two-wide vector
-// (docs/performance.md, ninth round). `ahead` > 0: the sums of the rows that far ahead are
+// (docs/performance.md, "The pair pipeline"). `ahead` > 0: the sums of the rows that far ahead are
 // prefetched (own spheres only when `foreign`). Call only where simd::level() is avx512.
 void scatter_rows_avx512(const PairForceColumns& cols, const Index* ti, const Index* tj, const double* radius, double* sum,
                          std::size_t r0, std::size_t r1, std::size_t p0, std::size_t p1, bool foreign, std::size_t ahead);

@@ -23,8 +23,9 @@ using pair_pipeline::prefetch_rows;
 // Every candidate pair gets its gap, normal and relative velocity, also beyond the laws' range
 // (docs/step.md, contacts.hpp): a branch on the gap was mispredicted for a third
 // of the candidates of a dense packing, which cost more than the arithmetic it skipped, and with
-// every row defined the laws can run branch-free too (docs/performance.md). The pairs' reduced
-// masses are constant and filled at the rebuild (PairPipeline::plan). The loop works on raw
+// every row defined the laws can run branch-free too (docs/performance.md, "The pair
+// pipeline"). The pairs' reduced masses are constant and filled at the rebuild
+// (PairPipeline::plan). The loop works on raw
 // arrays (Vec3 is three contiguous doubles) so that the compiler keeps every base pointer in a
 // register instead of reloading it after each store.
 void PairPipeline::geometry(const ParticleStore& particles, const Domain& domain, ContactTable& t,
@@ -114,10 +115,10 @@ void PairPipeline::geometry(const ParticleStore& particles, const Domain& domain
     pair_geometry::clear_forces(o, b, e);
   };
   // At AVX-512, the rows eight at a time in registers (pair_geometry_avx512.cpp), without the
-  // staging: faster at every N measured, prefetching or not (bench/RESULTS.md).
+  // staging through memory: taken at every N, prefetching or not.
   const bool vector_rows = level == simd::Level::avx512;
-  // Its loop is faster than the staging loop's: j's lines are wanted sooner, so it prefetches
-  // fewer rows ahead.
+  // It takes a row in fewer cycles than the staging loop, so a line asked for arrives in
+  // fewer rows: it prefetches fewer rows ahead.
   const std::size_t vector_ahead = ahead ? kVectorPrefetchRows : 0;
   const int shares = static_cast<int>(share_sphere_.size()) - 1;
   if (shares <= 1 || planned_generation_ != t.generation()) {

@@ -152,8 +152,8 @@ void PairPipeline::scatter(ParticleStore& particles, ContactTable& pairs, bool c
                    foreign_row_.data(),    handover_load_.data(), handover_active_.data()};
   // Rows ahead whose sphere j's sum and radius are prefetched (56 B a sphere).
   const std::size_t ahead = prefetch_rows(options_.prefetch, p.size(), 56);
-  // At AVX-512 the rows' loads eight at a time in vectors (pair_scatter_avx512.cpp): faster at
-  // every N measured (bench/RESULTS.md).
+  // At AVX-512 the rows' loads eight at a time in vectors (pair_scatter_avx512.cpp): the
+  // scalar row's additions with fewer instructions, so it is taken at every N.
   const bool wide = simd::level() == simd::Level::avx512;
   // The shares cover every sphere of the plan; a sphere added since has no share: then the
   // forces are cleared here after all.

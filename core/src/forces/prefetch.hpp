@@ -14,7 +14,7 @@ namespace granframe::pair_pipeline {
 // Software prefetch of the spheres j that the pair loops read (or add to) at random, some rows
 // ahead, once those per-sphere arrays outgrow the core's L2: then each j is a miss to L3 or DRAM
 // and a tight loop has too few in flight; while they fit, the prefetches only cost
-// (bench/RESULTS.md, docs/performance.md).
+// (docs/performance.md, "Prefetching sphere j").
 constexpr std::size_t kPrefetchRows = 32, kVectorPrefetchRows = 16;
 inline std::size_t l2_bytes() {
   static const std::size_t size = [] {

@@ -173,8 +173,9 @@ void Simulation::build() {
 
 // Particles in Morton (Z-curve) order of a grid one largest diameter wide, once before the
 // first step: spatial neighbours become memory neighbours, so the pair loops find particle j
-// in cache (measured: docs/performance.md). Only for large systems: small scenes keep the
-// order in which their particles were listed, which tests and users index by.
+// in cache (docs/performance.md, "Spatial order and the neighbour list"). Only for large
+// systems: small scenes keep the order in which their particles were listed, which tests and
+// users index by.
 void Simulation::sort_particles_spatially() {
   constexpr std::size_t kSortMinParticles = 4096;
   auto& p = particles_;

@@ -26,8 +26,8 @@ void ContactTable::resize(std::size_t n) {
     f(fn_contact), f(fn_cohesion), f(ft), f(active), f(was_active);
   };
   // A table that grows by a few rows at a rebuild (a packing closing up) would otherwise move
-  // every column to memory the system has yet to map, page by page (~10 us a page on the
-  // machine of docs/performance.md): room for an eighth more is reserved, untouched until used.
+  // every column to memory the system has yet to map, page by page (page faults are dear on a
+  // VM): room for an eighth more is reserved, untouched until used.
   if (n > i.capacity()) {
     const std::size_t room = n + n / 8 + 64;
     each_column([room](auto& column) { column.reserve(room); });
@@ -45,7 +45,7 @@ void ContactTable::rebuild(std::span<const PairCandidate> candidates,
   // correspondence now, so both the candidates (oriented by key) and the old rows (their keys
   // looked up now: the store may have been reordered since) are matched on local (i, j). One
   // counting sort by i over both, then each sphere's few rows by j: linear in the rows, where
-  // three comparison sorts by key took 8-12 ms at 40 000 rows (docs/performance.md).
+  // sorting by key compares (docs/performance.md, "Contact tables and their columns").
   const std::size_t n_old = size(), n_candidates = candidates.size();
   struct Item {
     Index i, j;

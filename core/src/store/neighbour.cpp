@@ -250,8 +250,8 @@ inline bool moved_past(const Vec3& x, const Vec3& x0, double limit_sq, const Dom
 #if GRANFRAME_SIMD_ROWS
 // Spheres [b, e) eight at a time in registers: the plain displacements' squared norms, in the
 // order of Vec3::squaredNorm ((dx dx + dy dy) + dz dz: the same bits), and the few past the
-// limit tested one by one as above. The scalar loop took 11 us a step for 8000 spheres (3 % of
-// the dry one-thread step): its three components a sphere did not vectorise.
+// limit tested one by one as above. The check runs every step, and the scalar loop over three
+// components a sphere does not vectorise.
 __attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t count_moved_avx512(
     const double* x, const double* x0, std::size_t b, std::size_t e, double limit_sq, const Domain& domain,
     bool periodic) {

@@ -2,15 +2,15 @@
 // the spheres' position, velocity, spin: three contiguous doubles per row) into a block kernel's
 // local arrays at AVX-512: eight rows' components loaded as one vector each and transposed in
 // registers, where a scalar loop moves every component through memory on its own
-// (docs/performance.md, ninth round). The same values: the bits do not depend on which is used.
+// (docs/performance.md, "Vector levels"). The same values: the bits do not depend on which is used.
 //
 // gather_rows3_avx512: call only where simd::level() is avx512 (it is compiled for that target
 // whatever the caller's; a block kernel of simd::for_blocks is compiled for every level, so it
 // tests the level it runs at and keeps its scalar loop for the others). `rows`: the table rows
 // of the block's entries first .. first + m (a law's list of rows), or null for the consecutive
 // rows first .. first + m. The avx512:: pieces are for code compiled for AVX-512 itself.
-// (Adding a block back into a column row by row through masked stores was measured slower
-// than the scalar loop: a masked store does not forward to the next row's load.)
+// (A block is added back into a column row by row by the scalar loop, not by masked stores:
+// a masked store does not forward to the next row's load.)
 #pragma once
 #include <granframe/simd.hpp>
 
