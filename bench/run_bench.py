@@ -152,7 +152,7 @@ def main():
     ap.add_argument("--wait-policy", default=os.environ.get("OMP_WAIT_POLICY", "auto"),
                     help="OMP_WAIT_POLICY for granframe (default auto: passive when the load average is above half "
                          "the cores, where spinning OpenMP threads wait for descheduled partners at every barrier; "
-                         "active otherwise, where a passive wake-up costs ~20 us per parallel loop; docs/performance.md)")
+                         "active otherwise, where a passive wake-up costs ~20 us per parallel loop; bench/HISTORY.md)")
     args = ap.parse_args()
     load_start = os.getloadavg()[0]
     if args.wait_policy == "auto":
@@ -224,7 +224,7 @@ def main():
     open(dry_explicit, "w").write(text.replace("mu: 0.4}", "mu: 0.4, viscous_update: explicit}"))
     rows, nbinfo, rss, profile = {}, {}, {}, {}
     # One-core runs of both codes are pinned, each on each of the first two cores: this VM's two
-    # cores need not be equally fast (docs/performance.md, sixth round), and a ratio between runs
+    # cores need not be equally fast (bench/HISTORY.md, sixth round), and a ratio between runs
     # on different cores would measure the cores. Two threads / two ranks are not pinned (mpirun
     # binds its ranks itself).
     cores = sorted(os.sched_getaffinity(0))[:2]
@@ -332,7 +332,7 @@ def main():
              "alpha_n = 0.8, gamma_t = 1 N s/m, mu = 0.4; wet: capillary/richefeu kappa = 0.4 N/m, liquid/homogeneous w = 0.007.",
              f"- {args.reps} repetitions; each repetition runs every configuration once, back to back. "
              f"OMP_WAIT_POLICY={args.wait_policy} for granframe (chosen from the load average at the start unless given; "
-             "docs/performance.md: spinning threads on a loaded machine, or passive wake-ups on a quiet one, cost the "
+             "bench/HISTORY.md: spinning threads on a loaded machine, or passive wake-ups on a quiet one, cost the "
              "2-thread runs dearly).", "",
              "| run | s per particle-step (median) | min | max |", "|---|---|---|---|"]
     for k, (md, mn, mx) in m.items():
@@ -344,7 +344,7 @@ def main():
                   f"{lines_before[1]:.1f} / {lines_after[1]:.1f} us after the other thread read its spheres; a barrier "
                   f"{lines_before[2]:.2f} / {lines_after[2]:.2f} us, an empty parallel region {lines_before[3]:.2f} / "
                   f"{lines_after[3]:.2f} us. On this VM the second figure is about 12 us in some "
-                  "quarter hours and about 40 us in others (docs/performance.md, fifth round); the 2-thread runs follow it."]
+                  "quarter hours and about 40 us in others (bench/HISTORY.md, fifth round); the 2-thread runs follow it."]
         if all(rep_line_cost):
             lines += ["", f"Per repetition, that figure at its start and the dry 2-thread speed-up against core {fast}'s "
                       "one-thread run: "
@@ -361,7 +361,7 @@ def main():
         lines += ["", f"The two cores, one-core runs (medians): granframe dry {ga:.3g} on core {a}, {gb:.3g} on core {b} "
                   f"(core {b} / core {a} = {gb / ga:.2f}); LAMMPS 1 rank {la:.3g} and {lb:.3g} ({lb / la:.2f}). A ratio "
                   "between the two codes compares runs on the same core; the speed-up to 2 threads is quoted against each "
-                  "core's one-thread run, and judged against the faster one (docs/performance.md, sixth round)."]
+                  "core's one-thread run, and judged against the faster one (bench/HISTORY.md, sixth round)."]
     per_core = lambda d: ", ".join(f"core {c}: {d[c][0]:.2f}" for c in cores)
     lines += ["", "Ratios: median over the repetitions of the ratio within a repetition (min - max); for the one-thread "
               "ratios, the less favourable core's (both cores' medians in the last column).", "",
@@ -378,7 +378,7 @@ def main():
               "friction implicitly in the sliding velocity and so needs each sphere's count of frictional contacts and a "
               "three-column history per contact; the last row runs the law as LAMMPS does (the printed law, past its stability bound at this dt: "
               "docs/laws.md)."]
-    # What limits a target that is not met (the analysis behind it: docs/performance.md).
+    # What limits a target that is not met (the analysis behind it: bench/HISTORY.md).
     limits = []
     if r_l1[0] > 0.5:
         limits.append("- **granframe vs LAMMPS, 1 thread**: granframe makes three passes per step over the contact table "
@@ -390,7 +390,7 @@ def main():
                       "vectorised at every level (simd.hpp: the same bits at every level), the friction's contact counts "
                       "are kept from step to step; what is left is the passes' memory traffic (about 400 bytes of "
                       "columns read or written per row and step, counted from the columns each pass touches) and the friction's two square roots and three divisions "
-                      "per row. Measured against the other candidates (docs/performance.md): running every pass chunk "
+                      "per row. Measured against the other candidates (bench/HISTORY.md): running every pass chunk "
                       "by chunk so that the columns stay in L2, or packing each sphere's position, velocity, spin and "
                       "radius into one record, did not help (fourth round); nor did the friction over every row, its "
                       "staging by vector gathers, or the integrator in registers (ninth round). The last ratio row "
@@ -413,11 +413,11 @@ def main():
                           "before the eleventh round, takes), a step has about 12 parallel "
                           "regions, and the two cores' cost of shared lines changes from minute to minute (2-thread "
                           "speed-ups of 1.6-1.7 and of 1.1-1.3 for the same binary within the same quarter hour, "
-                          "docs/performance.md): the profile below, 2 threads, shows where. MPI ranks (LAMMPS) share no "
+                          "bench/HISTORY.md): the profile below, 2 threads, shows where. MPI ranks (LAMMPS) share no "
                           "lines; granframe's threads still share the ghost and hand-over buffers. And the two cores need not be equally fast (the "
                           "one-core runs above, per core): with equal shares the slower core sets the pace, which "
                           "bounds the speed-up against the faster core's one-thread run; moving the share boundaries "
-                          "to even out the threads' geometry times did not help (docs/performance.md, sixth round). "
+                          "to even out the threads' geometry times did not help (bench/HISTORY.md, sixth round). "
                           "Timed per thread (tenth round), each thread's geometry rows cost about 1.6 x a one-thread "
                           "run's per row, on both cores, while two one-thread runs side by side on the two cores do "
                           "not slow each other, and the geometry's 2-thread code run on one core costs only 8 % more than its "
@@ -430,7 +430,7 @@ def main():
                           "thread count: tests/unit/test_thread_determinism.cpp), but on this 2-core machine shared with "
                           "other jobs (load average above) the two threads rarely run at once and each of the ~12 "
                           "parallel loops of a step ends in a barrier waiting for the descheduled one. Rerun on a quiet "
-                          "machine (docs/performance.md has a quiet-machine analysis).")
+                          "machine (bench/HISTORY.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
         def row_us(table, name):  # a timer-table row's us per step (0 if absent)
             mm = re.search(r"([0-9.e+-]+) us/step\s+" + re.escape(name) + r"\s*$", table, flags=re.M)
@@ -448,17 +448,17 @@ def main():
                       "thread: an exponential per step for each bridge across a gap, eight at a time at AVX-512: twelfth "
                       "round; the selection of the open bridges among every row), the neighbour check and rebuilds "
                       f"{nbr:.0f} us a step more than dry (the wet packing closes up: {builds}, each a 1.6 ms "
-                      "search and a 2.2 ms table merge: timed one-off, docs/performance.md, eleventh round). Each "
+                      "search and a 2.2 ms table merge: timed one-off, bench/HISTORY.md, eleventh round). Each "
                       "round's gains on the dry step raise the ratio unless the wet step gains as much: the thirteenth "
                       "round's scatter saving a read of fn_cohesion, which the capillary law writes, applies to the dry "
                       "step only; the driver's median of this ratio has been 1.45-1.50 since the twelfth round "
-                      "(docs/performance.md).")
+                      "(bench/HISTORY.md).")
     if scaling and max(s[2] for s in scaling) / min(s[2] for s in scaling) > 1.3:
         tls = [s[5] for s in scaling]
         n_big, _, t_big, _, nb_big, tl_big, _ = scaling[-1]
         s8 = next(s for s in scaling if s[0] == 8000)
         rows_big = float(nb_big[2]) / 2 * n_big if nb_big else 3.77 * n_big
-        # Bytes a step moves, counted from the arrays each pass touches (docs/performance.md,
+        # Bytes a step moves, counted from the arrays each pass touches (bench/HISTORY.md,
         # ninth and tenth rounds): ~400 per pair row (columns) and ~370 per sphere (integrator).
         rate = (400 * rows_big + 370 * n_big) / (t_big * n_big) / 1e9
         probe_text = (f"bench/memory_probe.cpp on the first core: {probe[0]:.0f} GB/s streaming reads, {probe[1]:.0f} GB/s "
@@ -480,7 +480,7 @@ def main():
                       "(-28 % at 216 000 spheres), and what is left of j's cost is small beside the streams: at 216 000 "
                       "spheres the geometry took 0.61 s over 74 steps with j prefetched, 0.48 s with every row's j "
                       "replaced by i + 1000 (one more sequential stream; physics wrong, timing only) and 0.37 s with "
-                      "i + 1 (j's lines those of i) (docs/performance.md, thirteenth round). What would flatten the "
+                      "i + 1 (j's lines those of i) (bench/HISTORY.md, thirteenth round). What would flatten the "
                       "curve further is fewer bytes per step: passes fused (the geometry into the friction law, the "
                       "friction law into the scatter), which changes the contract between the kernel and the laws, "
                       "or chunked execution, which the friction law's per-sphere contact count stands in the way of. "
