@@ -12,8 +12,8 @@
 //               spheres would): only the update is timed.
 // Two independent cores scale the first four ~2x; two hardware threads of one core (SMT) scale
 // the latency-bound loop and not the others. update-shared measures what moving cache lines
-// between the cores costs. bench/HISTORY.md (fifth round) compares this with the kernel's
-// own 2-thread figures. Build and run:
+// between the cores costs, the floor under the kernel's 2-thread step (bench/HISTORY.md has the
+// comparison). Build and run:
 //   g++ -O3 -fopenmp -fno-math-errno -mavx2 bench/omp_loop.cpp -o /tmp/omp_loop
 //   OMP_WAIT_POLICY=active /tmp/omp_loop; OMP_WAIT_POLICY=passive /tmp/omp_loop
 #include <omp.h>

@@ -223,9 +223,9 @@ def main():
     assert "mu: 0.4}" in text
     open(dry_explicit, "w").write(text.replace("mu: 0.4}", "mu: 0.4, viscous_update: explicit}"))
     rows, nbinfo, rss, profile = {}, {}, {}, {}
-    # One-core runs of both codes are pinned, each on each of the first two cores: this VM's two
-    # cores need not be equally fast (bench/HISTORY.md, sixth round), and a ratio between runs
-    # on different cores would measure the cores. Two threads / two ranks are not pinned (mpirun
+    # One-core runs of both codes are pinned, each on each of the first two cores: a VM's two
+    # cores need not be equally fast, and a ratio between runs on different cores would measure
+    # the cores. Two threads / two ranks are not pinned (mpirun
     # binds its ranks itself).
     cores = sorted(os.sched_getaffinity(0))[:2]
     gf_key = lambda label, threads, cpu: (f"granframe {label}, {threads} thread{'s' if threads > 1 else ''}"
