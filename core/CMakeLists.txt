@@ -13,6 +13,9 @@ target_include_directories(granframe_core PUBLIC
 target_compile_features(granframe_core PUBLIC cxx_std_20)
 # simd.hpp's guarantee (the same numbers at every vector level) needs no FMA contraction.
 target_compile_options(granframe_core INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-ffp-contract=off>)
+# A block loop that copies a column stays a loop the vectoriser compiles in place: as a call to
+# memcpy (what GCC makes of it otherwise) it costs more than the copy.
+target_compile_options(granframe_core PUBLIC $<$<COMPILE_LANG_AND_ID:CXX,GNU>:-fno-tree-loop-distribute-patterns>)
 target_link_libraries(granframe_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
   PRIVATE yaml-cpp ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json granframe_openmp ${CMAKE_DL_LIBS})
@@ -26,7 +29,7 @@ endif()
 
 # Version and build fingerprint: a plugin compiled against another kernel is refused.
 # The plugin ABI: bumped whenever a change to the SDK headers breaks binary compatibility.
-set(GRANFRAME_ABI_VERSION 6)
+set(GRANFRAME_ABI_VERSION 7)
 string(TIMESTAMP GRANFRAME_BUILD_DATE "%Y-%m-%d" UTC)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/include/granframe/version.hpp @ONLY)

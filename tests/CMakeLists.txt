@@ -12,7 +12,7 @@ target_link_libraries(granframe_tests PRIVATE granframe_core granframe_laplace_y
 set(GRANFRAME_INTERNAL_INCLUDES ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/core/src/run ${CMAKE_SOURCE_DIR}/core/src/scene
     ${CMAKE_SOURCE_DIR}/core/src/plugins ${CMAKE_SOURCE_DIR}/core/src/io)
 target_include_directories(granframe_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${GRANFRAME_INTERNAL_INCLUDES}
-                           ${CMAKE_SOURCE_DIR}/plugins)  # header-only pieces of plugins (capillary/exponential.hpp)
+                           ${CMAKE_SOURCE_DIR}/plugins)  # plugins' own headers (capillary/laplace_young)
 target_compile_definitions(granframe_tests PRIVATE
   GRANFRAME_SOURCE_DIR="${CMAKE_SOURCE_DIR}" GRANFRAME_BINARY_DIR="${CMAKE_BINARY_DIR}"
   GRANFRAME_EXE="$<TARGET_FILE:granframe>")

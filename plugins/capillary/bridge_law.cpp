@@ -23,9 +23,6 @@ void BridgeLaw::declare_common(Declaration& d) {
   d.real("contact_angle").unit("rad").def(0.0).min(0.0).max(std::numbers::pi / 2, true).doc(
       "solid-liquid-gas contact angle theta, in radians (0 = perfectly wetting); sets the rupture gap and, "
       "with surface_tension, kappa");
-  d.boolean("cache_shape").def(true).doc(
-      "keep each bridge's force scale and rupture gap in contact columns, recomputed only when its volume "
-      "changes (performance only: results are identical)");
   d.validate = [](const Params& p) {
     std::vector<std::string> e;
     if (p.has("kappa") == p.has("surface_tension"))
@@ -38,7 +35,6 @@ void BridgeLaw::declare_common(Declaration& d) {
 void BridgeLaw::configure(const Params& p) {
   contact_angle_ = p.real("contact_angle");
   kappa_ = p.has("kappa") ? p.real("kappa") : 2.0 * std::numbers::pi * p.real("surface_tension") * std::cos(contact_angle_);
-  cache_ = p.boolean("cache_shape");
   cache_stale_ = true;
 }
 
@@ -48,17 +44,31 @@ void BridgeLaw::setup(Context& ctx) {
                                  "them); remove `walls: true`", type()));
   ContactTable& t = ctx.pairs;
   volume_slot_ = t.register_state("bridge_volume", 0.0);
-  if (cache_) {
-    std::string prefix = name();
-    std::replace(prefix.begin(), prefix.end(), '/', '_');
-    cached_volume_slot_ = t.register_state(prefix + ".cached_volume", 0.0);
-    force_slot_ = t.register_state(prefix + ".force_at_contact", 0.0);
-    decay_slot_ = t.register_state(prefix + ".decay", 0.0);
-    rupture_slot_ = t.register_state(prefix + ".rupture_gap", 0.0);
-  }
+  // Each bridge's shape, kept with the volume it is for: recomputed only when the volume changes.
+  std::string prefix = name();
+  std::replace(prefix.begin(), prefix.end(), '/', '_');
+  cached_volume_slot_ = t.register_state(prefix + ".cached_volume", 0.0);
+  force_slot_ = t.register_state(prefix + ".force_at_contact", 0.0);
+  decay_slot_ = t.register_state(prefix + ".decay", 0.0);
+  rupture_slot_ = t.register_state(prefix + ".rupture_gap", 0.0);
   smallest_radius_ = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < ctx.particles.size(); ++i) smallest_radius_ = std::min(smallest_radius_, ctx.particles.radius[i]);
   ctx.log.info("{}: kappa = {:g} N/m, contact angle {:g} rad", type(), kappa_, contact_angle_);
+}
+
+void BridgeLaw::prepare(Context& ctx) {
+  ContactTable& t = ctx.pairs;
+  if (cache_stale_) {  // a stage changed a parameter: every shape is recomputed once
+    auto cached = t.state(cached_volume_slot_);
+    std::fill(cached.begin(), cached.end(), 0.0);
+    cache_stale_ = false;
+    checked_generation_ = ~std::uint64_t{0};
+  }
+  // The shapes are those of the volumes of the last check while no one took the volume column
+  // for writing and the rows stayed the same: then no block needs its check.
+  volumes_checked_ = checked_generation_ == t.generation() && checked_version_ == t.state_version(volume_slot_);
+  checked_generation_ = t.generation();
+  checked_version_ = t.state_version(volume_slot_);
 }
 
 double BridgeLaw::range(const Context& ctx) const {

@@ -1,7 +1,7 @@
 // capillary/richefeu: the paper's bridge law (Richefeu, Radjai, El Youssoufi 2006, eqs. 4-7):
 // f = -kappa R (overlap), -kappa R exp(-gap/lambda) up to the debonding gap, 0 beyond.
 #include "bridge_law.hpp"
-#include "exponential.hpp"
+#include <granframe/simd_math.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -27,8 +27,6 @@ void Richefeu::configure(const Params& p) {
   debonding_factor_ = p.real("debonding_factor");
 }
 
-void Richefeu::compute(Context& ctx, ContactBatch& b) { compute_bridges(*this, ctx, b); }
-
 BridgeShape Richefeu::shape_of(double volume, double ri, double rj) const {
   const double R = std::sqrt(ri * rj);                 // geometric mean, eq. (4)
   const double R_harmonic = 2.0 * ri * rj / (ri + rj);  // R' of eq. (7)
@@ -39,46 +37,20 @@ BridgeShape Richefeu::shape_of(double volume, double ri, double rj) const {
 }
 
 double Richefeu::attraction(const BridgeShape& s, double gap) const {
-  return s.force_at_contact * exponential(-gap * s.decay);
+  return s.force_at_contact * simd::exponential(-gap * s.decay);
 }
 
-namespace {
-#if GRANFRAME_SIMD_ROWS
-// out[q] = scale[q] exp(x[q]) for q < n rounded down to eights; returns that count.
-__attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t scaled_exponentials_avx512(
-    const double* scale, const double* x, double* out, std::size_t n) {
-  std::size_t q = 0;
-  for (; q + 8 <= n; q += 8)
-    _mm512_store_pd(out + q, _mm512_mul_pd(_mm512_load_pd(scale + q), exponential_avx512(_mm512_load_pd(x + q))));
-  return q;
-}
-#endif
-}  // namespace
-
-void Richefeu::attractions(const double* at_contact, const double* decay, const double* gap, const std::uint32_t* open,
-                           std::size_t n_open, std::size_t block, double* take, bool wide) const {
-  // The open rows' values staged contiguously by plain loads (this function is compiled for the
-  // baseline, so not into gathers, which this CPU microcodes), the exponentials eight at a time,
-  // the results stored back row by row.
-  constexpr std::size_t chunk = 256;
-  alignas(64) double scale[chunk], x[chunk], out[chunk];
-  for (std::size_t from = 0; from < n_open; from += chunk) {
-    const std::size_t n = std::min(chunk, n_open - from);
-    const std::uint32_t* rows = open + from;
-    for (std::size_t q = 0; q < n; ++q) {
-      const std::size_t c = block + rows[q];
-      scale[q] = at_contact[c];
-      x[q] = -gap[c] * decay[c];  // as attraction() rounds it
-    }
-    std::size_t q = 0;
-#if GRANFRAME_SIMD_ROWS
-    if (wide) q = scaled_exponentials_avx512(scale, x, out, n);
-#else
-    (void)wide;
-#endif
-    for (; q < n; ++q) out[q] = scale[q] * exponential(x[q]);
-    for (q = 0; q < n; ++q) take[rows[q]] = out[q];
+// The listed rows' values staged contiguously, the exponentials over them (vectorised), scaled.
+void Richefeu::attractions(const double* at_contact, const double* decay, const double* gap, const std::uint32_t* rows,
+                           std::size_t n, double* out) const {
+  alignas(64) double x[ContactRows::kRows], scale[ContactRows::kRows];
+  for (std::size_t q = 0; q < n; ++q) {
+    const std::size_t k = rows[q];
+    x[q] = -gap[k] * decay[k];  // as attraction() rounds it
+    scale[q] = at_contact[k];
   }
+  simd::exponentials(x, out, n);
+  for (std::size_t q = 0; q < n; ++q) out[q] = scale[q] * out[q];
 }
 
 // eq. (6): independent of the radii, so the bound is the gap itself.

@@ -23,8 +23,6 @@ void Willett::configure(const Params& p) {
   willett_rupture_ = p.string("rupture_gap") == "willett";
 }
 
-void Willett::compute(Context& ctx, ContactBatch& b) { compute_bridges(*this, ctx, b); }
-
 BridgeShape Willett::shape_of(double volume, double ri, double rj) const {
   const double R = 2.0 * ri * rj / (ri + rj);
   const double v13 = std::cbrt(volume);

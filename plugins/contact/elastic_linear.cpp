@@ -1,7 +1,6 @@
 // elastic/linear: the paper's repulsion fe = -kn·δn in overlap (Richefeu et al. 2007, eq. 2).
 #include "laws.hpp"
 #include <granframe/lightest_pair.hpp>
-#include <granframe/simd.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -17,42 +16,10 @@ void ElasticLinear::declare(Declaration& d) {
 
 void ElasticLinear::configure(const Params& p) { kn_ = p.real("kn"); }
 
-// The first law to write fn_contact sets every row when no material filter leaves rows out.
-unsigned ElasticLinear::take_force_columns(const Context&, unsigned may) {
-  takes_fn_ = material_filter.empty() && (may & fn_contact_column);
-  return takes_fn_ ? fn_contact_column : 0u;
-}
-
-void ElasticLinear::compute(Context& ctx, ContactBatch& b) {
-  auto& t = b.table;
-  const double* __restrict gap = t.gap.data();
-  double* __restrict fn = t.fn_contact.data();
+// min(gap, 0) instead of a branch: adds exactly 0 out of overlap.
+void ElasticLinear::rows(const Context&, ContactRows& r) const {
   const double kn = kn_;
-  const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
-  if (material_filter.empty()) {
-    // min(gap, 0) instead of a branch: the loop vectorises, and adds exactly 0 out of overlap.
-    // Each thread on the kernel's share of the rows (ContactTable::thread_rows). Taken from the
-    // kernel (take_force_columns), the column is set as 0.0 - ...: the bits of the sum.
-    const bool set = takes_fn_ && !b.walls;
-    simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
-      const double* __restrict g = gap;
-      double* __restrict f = fn;
-      if (set)
-        for (std::size_t c = first; c < last; ++c) f[c] = 0.0 - kn * simd::min(g[c], 0.0);
-      else
-        for (std::size_t c = first; c < last; ++c) f[c] -= kn * simd::min(g[c], 0.0);
-    });
-    return;
-  }
-  for (std::ptrdiff_t c = begin; c < end; ++c) {
-    if (gap[c] >= 0.0 || !applies(ctx, b, c)) continue;
-    fn[c] -= kn * gap[c];
-  }
-}
-
-// compute() on every pair without a material filter, as a law that absorbs it must reproduce.
-Interaction::NormalForm ElasticLinear::normal_form() const {
-  return material_filter.empty() ? NormalForm{NormalForm::spring, kn_} : NormalForm{};
+  for (std::size_t k = 0; k < r.size; ++k) r.fn_contact[k] -= kn * simd::min(r.gap[k], 0.0);
 }
 
 void ElasticLinear::advise_timestep(const Context& ctx, std::vector<TimestepBound>& out) const {

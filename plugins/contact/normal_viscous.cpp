@@ -2,7 +2,6 @@
 // (the paper prints +, which would inject energy; physics.md).
 #include "laws.hpp"
 #include <granframe/lightest_pair.hpp>
-#include <granframe/simd.hpp>
 
 #include <cmath>
 
@@ -37,54 +36,17 @@ void NormalViscous::setup(Context& ctx) {
                  "and separate only as the spring relaxes", alpha_);
 }
 
-void NormalViscous::compute(Context& ctx, ContactBatch& b) {
-  auto& t = b.table;
+// In overlap only, by a select (the kernel fills the normal and relative velocity of every row).
+// clip: the elastic + damping sum (fn_contact so far) never attractive.
+void NormalViscous::rows(const Context&, ContactRows& r) const {
   const double coef = 2.0 * alpha_ * std::sqrt(kn_);
-  const double* __restrict gap = t.gap.data();
-  const double* __restrict normal = reinterpret_cast<const double*>(t.normal.data());
-  const double* __restrict rel_v = reinterpret_cast<const double*>(t.relative_velocity.data());
-  const double* __restrict reduced_mass = t.reduced_mass.data();
-  double* __restrict fn = t.fn_contact.data();
-  const bool clip = clip_, every_contact = material_filter.empty();
-  const std::ptrdiff_t begin = static_cast<std::ptrdiff_t>(b.begin), end = static_cast<std::ptrdiff_t>(b.end);
-  if (every_contact && !clip) {
-    // Branch-free: the kernel fills normal and relative velocity of every candidate, and a
-    // select (not a branch the predictor loses for a third of a dense packing's candidates)
-    // keeps the pairs out of contact at exactly their force.
-    // Each thread on the kernel's share of the rows (ContactTable::thread_rows).
-    simd::for_ranges(b.begin, b.end, 4096, t.thread_rows, [=](std::size_t first, std::size_t last) {
-      const double* __restrict g = gap;
-      const double* __restrict nrm = normal;
-      const double* __restrict rv = rel_v;
-      const double* __restrict mass = reduced_mass;
-      double* __restrict f = fn;
-      for (std::size_t c = first; c < last; ++c) {
-        const double* n = nrm + 3 * c;
-        const double* v = rv + 3 * c;
-        const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-        const double fd = -coef * std::sqrt(mass[c]) * gap_rate;
-        f[c] += g[c] < 0.0 ? fd : 0.0;
-      }
-    });
-    return;
+  for (std::size_t k = 0; k < r.size; ++k) {
+    const double gap_rate = r.velocity[0][k] * r.normal[0][k] + r.velocity[1][k] * r.normal[1][k] +
+                            r.velocity[2][k] * r.normal[2][k];
+    const double fd = -coef * std::sqrt(r.reduced_mass[k]) * gap_rate;
+    const double clipped = clip_ && r.fn_contact[k] + fd < 0.0 ? -r.fn_contact[k] : fd;
+    r.fn_contact[k] += r.gap[k] < 0.0 ? clipped : 0.0;
   }
-#pragma omp parallel for schedule(static) if (end - begin > 4096)
-  for (std::ptrdiff_t c = begin; c < end; ++c) {
-    if (gap[c] >= 0.0 || (!every_contact && !applies(ctx, b, c))) continue;
-    const double* n = normal + 3 * c;
-    const double* v = rel_v + 3 * c;
-    const double gap_rate = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-    double fd = -coef * std::sqrt(reduced_mass[c]) * gap_rate;
-    if (clip && fn[c] + fd < 0.0) fd = -fn[c];
-    fn[c] += fd;
-  }
-}
-
-// compute()'s branch-free loop (no clip, no material filter), as a law that absorbs it must
-// reproduce: fd = (-coefficient sqrt(m)) (v . n).
-Interaction::NormalForm NormalViscous::normal_form() const {
-  if (clip_ || !material_filter.empty()) return {};
-  return {NormalForm::dashpot, 2.0 * alpha_ * std::sqrt(kn_)};
 }
 
 void NormalViscous::advise_timestep(const Context& ctx, std::vector<TimestepBound>& out) const {

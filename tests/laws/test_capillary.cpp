@@ -196,8 +196,8 @@ run: {steps: 1}
 
 namespace {
 // Two spheres bridged by a 1e-12 m^3 bridge (`particles`: the scene's particle list), the
-// richefeu law with its shapes cached or recomputed every step.
-std::string bridged_pair(const std::string& particles, bool cache, const std::string& liquid_options = "") {
+// richefeu law (its shapes cached per bridge).
+std::string bridged_pair(const std::string& particles, const std::string& liquid_options = "") {
   return fmt::format(R"(
 granframe: 1
 materials: {{glass: {{density: 2700}}}}
@@ -205,38 +205,51 @@ particles:
 {}integrator: {{type: velocity_verlet, dt: 1.0e-6}}
 interactions:
   - {{type: elastic/linear, kn: 1000}}
-  - {{type: capillary/richefeu, kappa: 0.4, cache_shape: {}}}
+  - {{type: capillary/richefeu, kappa: 0.4}}
 liquid: {{type: liquid/homogeneous, bridge_volume: 1.0e-12{}}}
 run: {{steps: 1}}
-)", particles, cache ? "true" : "false", liquid_options);
+)", particles, liquid_options);
 }
 }  // namespace
 
-TEST_CASE("the cached bridge shape gives the same forces as recomputing it", "[laws][capillary]") {
-  auto run = [](bool cache) {
-    auto t = testing::make_sim(bridged_pair("  - add: {position: [0, 0, 0], radius: 0.0005, velocity: [-0.01, 0, 0]}\n"
-                                            "  - add: {position: [0.00125, 0, 0], radius: 0.00075, velocity: [0.02, 0, 0]}\n",
-                                            cache));
-    std::vector<double> f;
-    for (int s = 0; s < 3000; ++s) {
-      t->sim->step();
-      f.push_back(t->sim->pairs().size() ? t->sim->pairs().fn_cohesion[0] : 0.0);
+TEST_CASE("the bridge force at every step is eq. (4) at that step's gap, from contact to rupture", "[laws][capillary]") {
+  // A 1 mm and a 1.5 mm sphere 5 um in overlap, flying apart at 0.3 m/s (enough to break the
+  // bridge): the force is -kappa R in overlap, -kappa R exp(-gap / lambda) across the gap, 0 once
+  // the gap passes V^(1/3) (the bridge ruptures).
+  auto t = testing::make_sim(bridged_pair("  - add: {position: [0, 0, 0], radius: 0.0005, velocity: [-0.1, 0, 0]}\n"
+                                          "  - add: {position: [0.001245, 0, 0], radius: 0.00075, velocity: [0.2, 0, 0]}\n"));
+  const double ri = 5e-4, rj = 7.5e-4, v = 1e-12, kappa = 0.4;
+  const double R = std::sqrt(ri * rj), R_harmonic = 2 * ri * rj / (ri + rj), ratio = rj / ri;
+  const double lambda = 0.9 * std::sqrt(v / (R_harmonic * ratio)), rupture = std::cbrt(v);
+  std::size_t in_overlap = 0, across = 0, ruptured = 0, wrong = 0;
+  for (int s = 0; s < 1500; ++s) {
+    t->sim->step();
+    const ContactTable& pairs = t->sim->pairs();
+    if (pairs.size() == 0) {
+      ++ruptured;
+      continue;
     }
-    return f;
-  };
-  CHECK(run(true) == run(false));
+    const double gap = pairs.gap[0], f = pairs.fn_cohesion[0];
+    const double expected = gap < 0 ? -kappa * R : gap <= rupture ? -kappa * R * std::exp(-gap / lambda) : 0.0;
+    (gap < 0 ? in_overlap : gap <= rupture ? across : ruptured) += 1;
+    wrong += std::abs(f - expected) > 1e-12 * kappa * R;
+  }
+  CHECK(wrong == 0);
+  CHECK(in_overlap > 10);
+  CHECK(across > 200);
+  CHECK(ruptured > 100);
 }
 
 TEST_CASE("a bridge volume written between steps reaches the cached shapes and the range", "[laws][capillary]") {
   // The law keeps the bridges' shapes and its largest volume while no one takes the volume
   // column for writing (ContactTable::state_version): a volume written through state() between
   // two steps must reach the force at the next step, as with the shapes recomputed every step.
-  auto run = [](bool cache) {
+  auto run = [] {
     // The volume is written behind the liquid's back, so the liquid's conservation check would
     // stop the run: it is set to come after the run's 600 steps.
     auto t = testing::make_sim(bridged_pair("  - add: {position: [0, 0, 0], radius: 0.0005}\n"
                                             "  - add: {position: [0.00105, 0, 0], radius: 0.0005}\n",
-                                            cache, ", check_every: 1000"));
+                                            ", check_every: 1000"));
     auto& sim = **t;
     auto* law = dynamic_cast<Interaction*>(sim.component("capillary/richefeu"));
     std::vector<double> f, range;
@@ -251,10 +264,7 @@ TEST_CASE("a bridge volume written between steps reaches the cached shapes and t
     }
     return std::pair{f, range};
   };
-  const auto [cached, cached_range] = run(true);
-  const auto [fresh, fresh_range] = run(false);
-  CHECK(cached == fresh);
-  CHECK(cached_range == fresh_range);
+  const auto [cached, cached_range] = run();
   // the range follows the largest volume: (1 + theta/2) V^(1/3), theta = 0
   CHECK(cached_range[199] == Approx(std::cbrt(1e-12)).epsilon(1e-12));
   CHECK(cached_range[200] == Approx(std::cbrt(8e-12)).epsilon(1e-12));

@@ -272,91 +272,34 @@ std::size_t count_differences(Simulation& a, Simulation& b) {
 }
 }  // namespace
 
-TEST_CASE("friction/viscous_coulomb computing the elastic and damping laws in its own pass gives the three passes' "
-          "results bit for bit",
-          "[laws][friction][absorb]") {
-  struct Case {
-    std::string label, yaml;
-    int threads, friction_law;
-    std::vector<std::string> overrides;
-  };
-  const std::vector<Case> cases = {
-      // one thread: the friction runs over its kept list of rows in overlap
-      {"squeezed gas, 500 spheres, 1 thread", squeezed_gas(500, 0.016), 1, 2, {}},
-      // two threads on more than 4096 rows: every row of each thread's share
-      {"squeezed gas, 2400 spheres, 2 threads", squeezed_gas(2400, 0.025), 2, 2, {}},
-      {"squeezed gas, explicit viscous update", squeezed_gas(500, 0.016), 1, 2,
-       {"interactions.2.viscous_update=explicit"}},
-      // a capillary law between the damping and the friction, bridges across gaps
-      {"bridged cluster", lattice_scene("relaxed", "half_step"), 1, 3, {}},
-  };
-  for (const auto& k : cases) {
-    INFO(k.label);
-    RunOptions options;
-    options.threads = k.threads;
-    auto fused = testing::make_sim(k.yaml, k.overrides, options);
-    auto apart_overrides = k.overrides;
-    apart_overrides.push_back(fmt::format("interactions.{}.absorb=false", k.friction_law));
-    auto apart = testing::make_sim(k.yaml, apart_overrides, options);
-    std::size_t differ = 0, made = 0;
-    for (int s = 0; s < 2000; ++s) {
-      (*fused)->step();
-      (*apart)->step();
-      made += (*fused)->pairs().made.size();
-      if (s % 100 == 99) differ += count_differences(**fused, **apart);
-    }
-    CHECK((*fused)->law_absorbed(0));
-    CHECK((*fused)->law_absorbed(1));
-    CHECK_FALSE((*apart)->law_absorbed(0));
-    CHECK_FALSE((*apart)->law_absorbed(1));
-    if (k.friction_law == 2) CHECK(made > 50);  // contacts came and went under the fused pass
-    else CHECK(std::count_if((*fused)->pairs().fn_cohesion.begin(), (*fused)->pairs().fn_cohesion.end(),
-                             [](double f) { return f < 0; }) > 300);  // the bridges pull
-    CHECK(differ == 0);
-  }
-}
-
-TEST_CASE("friction/viscous_coulomb absorbs only the laws whose pair-table work it reproduces", "[laws][friction][absorb]") {
-  const std::string yaml = squeezed_gas(500, 0.016);
-  auto absorbed = [&](const std::vector<std::string>& overrides) {
-    auto t = testing::make_sim(yaml, overrides);
-    return std::pair{(*t)->law_absorbed(0), (*t)->law_absorbed(1)};
-  };
-  CHECK(absorbed({}) == std::pair{true, true});
-  {  // granframe check's schedule says where the absorbed laws' pair rows are computed
-    auto t = testing::make_sim(yaml);
-    const std::string schedule = (*t)->schedule_text();
-    CHECK(schedule.find("elastic/linear [pairs in friction/viscous_coulomb's pass, walls]") != std::string::npos);
-    CHECK(schedule.find("damping/normal_viscous [pairs in friction/viscous_coulomb's pass, walls]") != std::string::npos);
-  }
-  CHECK(absorbed({"interactions.1.clip=true"}) == std::pair{false, false});     // a clipped dashpot
-  CHECK(absorbed({"interactions.0.between=[glass, glass]"}) == std::pair{false, false});  // a material filter
-  CHECK(absorbed({"interactions.2.absorb=false"}) == std::pair{false, false});
-}
-
 namespace {
-// A law that does nothing but claims every force column (the default force_columns()), and says
-// it leaves fn_contact alone so that the friction law still absorbs the spring and the dashpot:
-// first in the stack, it keeps the kernel from offering any column to a later law, so the
-// kernel clears them all as before the laws could take them.
+// A law outside the contact model (an Interaction with its own compute()) that does nothing but
+// claims every force column (the default force_columns()). Placed in the stack, it splits the
+// contact model's pass there: the laws before and after it run in passes of their own, which add
+// to force columns the kernel cleared instead of setting them.
 class ClaimsEveryColumn final : public Interaction {
  public:
   static void declare(Declaration& d) { d.summary("test: claims every force column, writes none"); }
-  NormalForm normal_form() const override { return {NormalForm::none, 0.0}; }
   void compute(Context&, ContactBatch&) override {}
 };
 
-std::unique_ptr<testing::TestSim> make_sim_with_claim(const std::string& yaml, std::vector<std::string> overrides,
-                                                      RunOptions options, bool claim) {
+// The scene with the claiming law inserted before the `position`-th law of interactions: (0: first).
+std::unique_ptr<testing::TestSim> make_sim_with_claims(const std::string& yaml, const std::vector<std::string>& overrides,
+                                                       RunOptions options, const std::vector<int>& positions) {
   auto t = std::make_unique<testing::TestSim>();
   register_builtin_components(t->registry);
   t->registry.add<ClaimsEveryColumn>("test/claims_every_column", Kind::interaction);
   options.progress = false;
   options.write_output = false;
   std::string text = yaml;
-  if (claim) {
-    const std::string key = "interactions:\n";
-    text.insert(text.find(key) + key.size(), "  - {type: test/claims_every_column}\n");
+  const std::size_t list = text.find("interactions:\n") + std::string("interactions:\n").size();
+  // Insert from the last position down, so that earlier offsets stay valid.
+  std::vector<int> sorted = positions;
+  std::sort(sorted.rbegin(), sorted.rend());
+  for (const int position : sorted) {
+    std::size_t at = list;
+    for (int k = 0; k < position; ++k) at = text.find('\n', at) + 1;
+    text.insert(at, "  - {type: test/claims_every_column}\n");
   }
   Scene scene = testing::load_test_scene(*t, text, overrides);
   t->sim = std::make_unique<Simulation>(std::move(scene), t->registry, options, testing::quiet_logger());
@@ -389,72 +332,74 @@ std::size_t count_force_bit_differences(Simulation& a, Simulation& b) {
 }
 }  // namespace
 
-TEST_CASE("force columns that a law sets whole, or that no law writes, hold the bits of the kernel's clearing",
-          "[laws][friction][absorb][force_columns]") {
+TEST_CASE("the contact model's one pass gives, bit for bit, each law run in a pass of its own",
+          "[laws][friction][contact_model]") {
   using C = Interaction::ForceColumn;
   struct Case {
     std::string label, yaml;
-    int threads;
+    int threads, laws;
     std::vector<std::string> overrides;
-    unsigned cleared;  // what the kernel still clears after the first steps
   };
   const std::vector<Case> cases = {
-      // the friction law over every row sets ft and fn_contact; nothing writes fn_cohesion
-      {"squeezed gas, every row", squeezed_gas(500, 0.016), 1, {"interactions.2.loop=every_row"}, 0u},
-      // over its list of rows in overlap it takes nothing once it knows it will list (after the
-      // first recount, where it cleared what it had taken itself)
-      {"squeezed gas, the list of rows in overlap", squeezed_gas(500, 0.016), 1, {"interactions.2.loop=overlapping"},
-       C::fn_contact_column | C::ft_column},
-      {"squeezed gas, 2400 spheres, 2 threads", squeezed_gas(2400, 0.025), 2, {}, 0u},
-      {"squeezed gas, explicit viscous update", squeezed_gas(500, 0.016), 1,
-       {"interactions.2.viscous_update=explicit", "interactions.2.loop=every_row"}, 0u},
-      // three passes: the spring sets fn_contact, the friction ft
-      {"squeezed gas, nothing absorbed", squeezed_gas(500, 0.016), 1,
-       {"interactions.2.absorb=false", "interactions.2.loop=every_row"}, 0u},
-      // the spring alone sets fn_contact: no dashpot adding 0.0 after it (which would turn a
+      {"squeezed gas, 500 spheres, 1 thread", squeezed_gas(500, 0.016), 1, 3, {}},
+      // two threads on more than 4096 rows: each thread its share of the rows
+      {"squeezed gas, 2400 spheres, 2 threads", squeezed_gas(2400, 0.025), 2, 3, {}},
+      {"squeezed gas, explicit viscous update", squeezed_gas(500, 0.016), 1, 3, {"interactions.2.viscous_update=explicit"}},
+      // the spring alone before the friction (no dashpot adding 0.0 after it, which would turn a
       // -0.0 into 0.0 and hide a sign slip)
-      {"squeezed gas, no dashpot", without_dashpot(squeezed_gas(500, 0.016)), 1, {"interactions.1.loop=every_row"}, 0u},
-      // the capillary law sets fn_cohesion on every row in its block loop
-      {"bridged cluster", lattice_scene("relaxed", "half_step"), 1, {"interactions.3.loop=every_row"}, 0u},
-      // bridges made at contact in a gas: most rows hold none (the capillary law sets their +0.0)
-      {"bridged squeezed gas", with_bridges(squeezed_gas(500, 0.016)), 1, {"interactions.3.loop=every_row"}, 0u},
-      // without its cached shapes it adds to the bridged rows only: the kernel clears fn_cohesion
-      {"bridged cluster, shapes not cached", lattice_scene("relaxed", "half_step"), 1,
-       {"interactions.3.loop=every_row", "interactions.2.cache_shape=false"}, C::fn_cohesion_column},
+      {"squeezed gas, no dashpot", without_dashpot(squeezed_gas(500, 0.016)), 1, 2, {}},
+      // a material filter on the spring: the pass keeps the other rows' sums
+      {"squeezed gas, the spring on glass only", squeezed_gas(500, 0.016), 1, 3, {"interactions.0.between=[glass, glass]"}},
+      {"squeezed gas, clipped dashpot", squeezed_gas(500, 0.016), 1, 3, {"interactions.1.clip=true"}},
+      // a capillary law between the damping and the friction, bridges across gaps
+      {"bridged cluster", lattice_scene("relaxed", "half_step"), 1, 4, {}},
+      // bridges made at contact in a gas: most rows hold none
+      {"bridged squeezed gas", with_bridges(squeezed_gas(500, 0.016)), 1, 4, {}},
   };
   for (const auto& k : cases) {
     INFO(k.label);
     RunOptions options;
     options.threads = k.threads;
-    auto taken = make_sim_with_claim(k.yaml, k.overrides, options, false);
-    // The claiming law shifts the stack by one: its overrides' indices too.
-    std::vector<std::string> shifted;
+    auto composed = make_sim_with_claims(k.yaml, k.overrides, options, {});
+    // A claiming law before every law: each law its own pass, over columns the kernel cleared.
+    std::vector<int> everywhere;
+    for (int l = 0; l < k.laws; ++l) everywhere.push_back(l);
+    std::vector<std::string> shifted;  // the overrides' law indices, past the claiming laws
     for (const auto& o : k.overrides) {
       const std::size_t dot = o.find('.') + 1, next = o.find('.', dot);
-      shifted.push_back(o.substr(0, dot) + std::to_string(std::stoi(o.substr(dot, next - dot)) + 1) + o.substr(next));
+      shifted.push_back(o.substr(0, dot) + std::to_string(2 * std::stoi(o.substr(dot, next - dot)) + 1) + o.substr(next));
     }
-    auto cleared = make_sim_with_claim(k.yaml, shifted, options, true);
-    std::size_t differ = 0, steps_compared = 0, steps_cleared_as_expected = 0, cohesion_nonzero = 0;
+    auto apart = make_sim_with_claims(k.yaml, shifted, options, everywhere);
+    for (int l = 0; l < k.laws; ++l) {
+      CHECK((*composed)->law_composed(l));
+      CHECK((*apart)->law_composed(2 * l + 1));
+      CHECK_FALSE((*apart)->law_composed(2 * l));
+    }
+    std::size_t differ = 0, made = 0, cohesion_nonzero = 0, steps_set = 0;
     for (int s = 0; s < 1500; ++s) {
-      (*taken)->step();
-      (*cleared)->step();
-      CHECK((*cleared)->cleared_force_columns() == C::all_force_columns);
+      (*composed)->step();
+      (*apart)->step();
+      made += (*composed)->pairs().made.size();
+      // With laws outside the model the kernel clears every column; with only the model's laws,
+      // none but (once after each rebuild) one that no law writes.
+      CHECK((*apart)->cleared_force_columns() == C::all_force_columns);
+      steps_set += ((*composed)->cleared_force_columns() & ~C::fn_cohesion_column) == 0;
       if (s % 100 == 99) {
-        differ += count_force_bit_differences(**taken, **cleared) + count_differences(**taken, **cleared);
-        for (double f : (*taken)->pairs().fn_cohesion) cohesion_nonzero += f != 0.0;
+        differ += count_force_bit_differences(**composed, **apart) + count_differences(**composed, **apart);
+        for (double f : (*composed)->pairs().fn_cohesion) cohesion_nonzero += f != 0.0;
       }
-      // Two threads on up to 4096 rows: the friction lists its rows in overlap, as one thread does.
-      if (k.threads > 1 && (*taken)->pairs().size() <= 4096) continue;
-      ++steps_compared;
-      steps_cleared_as_expected += (*taken)->cleared_force_columns() == k.cleared;
     }
     CHECK(differ == 0);
-    // Cleared as expected at most steps: all columns once after each rebuild where nothing
-    // writes fn_cohesion, the taken ones at the friction's recount that turns to its list.
-    CHECK(steps_compared > 600);
-    CHECK(steps_cleared_as_expected > 0.95 * steps_compared);
+    CHECK(steps_set == 1500);
     if (k.label.find("bridged") != std::string::npos) CHECK(cohesion_nonzero > 300);  // the bridges pull
     else CHECK(cohesion_nonzero == 0);
+    if (k.label.find("squeezed") != std::string::npos) CHECK(made > 50);  // contacts came and went
+  }
+  {  // granframe check's schedule says where the laws' pair rows are computed
+    auto t = testing::make_sim(squeezed_gas(500, 0.016));
+    const std::string schedule = (*t)->schedule_text();
+    CHECK(schedule.find("elastic/linear [pairs in the contact model's pass, walls]") != std::string::npos);
+    CHECK(schedule.find("friction/viscous_coulomb [pairs in the contact model's pass, walls]") != std::string::npos);
   }
 }
 

@@ -134,11 +134,10 @@ TEST_CASE("a wet periodic packing evolves bit for bit the same with 1, 2 and 3 t
   CHECK(differing_spheres(one, run_with(3, kSteps, "", {0.55, 0.65}, 1)) == 0);
 }
 
-// The block kernels (geometry, friction, the integrator; at AVX-512 also the geometry's and the
-// scatter's register kernels and the capillary loop's) compiled for AVX2 and AVX-512 must give
+// The block kernels (geometry, the contact model's pass and its laws, the integrator; at AVX-512
+// also the geometry's and the scatter's register kernels) compiled for AVX2 and AVX-512 must give
 // the baseline build's numbers: no FMA contraction, no reassociation, exactly rounded vector
-// square roots and divisions. Both friction paths: the listed overlapping rows (one thread,
-// relaxed) and every row (explicit update).
+// square roots and divisions; with the relaxed and the explicit viscous update.
 TEST_CASE("the wet packing evolves bit for bit the same at every vector level", "[threads][determinism][simd]") {
   constexpr int kSteps = 30;
   LevelGuard guard;
@@ -164,67 +163,3 @@ TEST_CASE("the wet packing evolves bit for bit the same at every vector level", 
   }
 }
 
-// One thread: the friction pass over the list of the rows in overlap and over every row (its
-// `loop`, chosen by the share of rows in overlap unless given; at AVX-512 every row goes through
-// the register kernel) give the same forces and the same mobilisation column, row by row, with
-// the relaxed and the explicit viscous update, computing the spring and dashpot itself or not
-// (absorb). This packing has half of its rows in overlap.
-TEST_CASE("the friction pass over the rows in overlap and over every row give the same numbers", "[threads][determinism]") {
-  constexpr int kSteps = 30;
-  // The law says which loop it took (debug log): each run's choice is checked, not assumed.
-  struct Logged {
-    State state;
-    std::vector<std::string> lines;
-    bool says(const char* what) const {
-      return std::any_of(lines.begin(), lines.end(), [&](const std::string& l) { return l.find(what) != std::string::npos; });
-    }
-  };
-  auto run_logged = [&](const std::string& friction) {
-    auto& log = *testing::quiet_logger();
-    auto& sinks = log.sinks();
-    auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256);
-    sinks.push_back(sink);
-    struct Detach {
-      spdlog::logger& log;
-      spdlog::level::level_enum level;
-      ~Detach() {
-        log.sinks().pop_back();
-        log.set_level(level);
-      }
-    } detach{log, log.level()};
-    log.set_level(spdlog::level::debug);
-    State state = run_with(1, kSteps, friction);
-    return Logged{std::move(state), sink->last_formatted()};
-  };
-  constexpr const char* kList = "pass takes the list of those in overlap";
-  constexpr const char* kEvery = "pass takes every row";
-  for (const std::string friction : {std::string(), std::string(", viscous_update: explicit"), std::string(", absorb: false"),
-                                     std::string(", viscous_update: explicit, absorb: false")}) {
-    INFO("friction options '" << friction << "'");
-    const Logged automatic_run = run_logged(friction), listed_run = run_logged(friction + ", loop: overlapping"),
-                 every_run = run_logged(friction + ", loop: every_row");
-    // About half of the rows are in overlap: above the break-even at AVX-512 (35 %), below it at
-    // AVX2 and the baseline (60 %, 75 %).
-    double in_overlap = -1;
-    for (const auto& l : automatic_run.lines) {
-      std::size_t overlapping = 0, rows = 0;
-      const auto at = l.find("one thread, ");
-      if (at != std::string::npos && std::sscanf(l.c_str() + at, "one thread, %zu of %zu", &overlapping, &rows) == 2)
-        in_overlap = double(overlapping) / double(rows);
-    }
-    REQUIRE(in_overlap > 0.4);
-    REQUIRE(in_overlap < 0.55);
-    const bool every_expected = simd::level() == simd::Level::avx512;
-    CHECK((automatic_run.says(every_expected ? kEvery : kList) && !automatic_run.says(every_expected ? kList : kEvery)));
-    CHECK((listed_run.says(kList) && !listed_run.says(kEvery)));
-    CHECK((every_run.says(kEvery) && !every_run.says(kList)));
-    const State &automatic = automatic_run.state, &listed = listed_run.state, &every = every_run.state;
-    REQUIRE(listed.active > 4096);
-    REQUIRE(listed.mobilisation.size() == every.mobilisation.size());
-    REQUIRE(std::count_if(listed.mobilisation.begin(), listed.mobilisation.end(), [](double m) { return m > 0; }) > 1000);
-    CHECK(differing_spheres(listed, every) == 0);
-    CHECK(differing_spheres(listed, automatic) == 0);
-    CHECK(listed.mobilisation == every.mobilisation);
-    CHECK(listed.mobilisation == automatic.mobilisation);
-  }
-}

@@ -174,8 +174,10 @@ class Integrator : public Component {
   virtual double viscous_rate_limit() const { return 1.0; }
 };
 
-// A contact law or sub-law. The kernel fills the geometry columns, then calls compute() on
-// the particle-particle table and (if the law allows walls) on the wall table.
+// A contact law or sub-law. The kernel fills the geometry columns, then runs the laws in stack
+// order on the particle-particle table and (those that act on walls) on the wall table: the laws
+// of the contact model (ContactLaw, contact_model.hpp) composed into one pass, any other through
+// compute().
 class Interaction : public Component {
  public:
   // Largest distance beyond contact at which this law may act (capillary bridges). The
@@ -195,39 +197,13 @@ class Interaction : public Component {
   virtual double bridge_rupture_distance(double volume, double ri, double rj) const { return -1.0; }
   virtual void compute(Context& ctx, ContactBatch& batch) = 0;
 
-  // What this law's compute() does to fn_contact on the pair table, for a later law that may do
-  // that work in its own pass (absorb): a linear spring, fn_contact -= coefficient min(gap, 0); a
-  // linear dashpot, fn_contact += gap < 0 ? (-coefficient sqrt(m)) (v . n) : 0 (m the reduced
-  // mass, v . n the gap's rate); `none`: it neither reads nor writes fn_contact (a capillary
-  // law). `other` (the default): anything else, which no law may absorb or look past. A law
-  // that says spring or dashpot promises that this is all its compute() does on the pair table.
-  struct NormalForm {
-    enum Kind { other, none, spring, dashpot } kind = other;
-    double coefficient = 0;
-  };
-  virtual NormalForm normal_form() const { return {}; }
-  // Asked before every interaction phase: which of the laws before this one in the stack
-  // (`earlier`, in stack order; bit k for earlier[k]) it computes in its own pass over the pair
-  // table this step, from their normal_form(). The kernel skips their compute() on the pair
-  // table (on the wall table they run as usual). One pass instead of three saves re-reading the
-  // contact columns (docs/performance.md, "The fused force pass"). Default: none.
-  virtual std::uint64_t absorb(const Context& ctx, std::span<Interaction* const> earlier) { return 0; }
-
   // The pair table's force columns, as bits of a mask.
   enum ForceColumn : unsigned { fn_contact_column = 1, fn_cohesion_column = 2, ft_column = 4, all_force_columns = 7 };
-  // Which force columns this law's compute() may write on the pair table (asked before every
-  // interaction phase, after absorb, so it may depend on what the law absorbed). The kernel
-  // clears a column before the laws only if some law writes it: a column that no law writes is
-  // cleared once after each rebuild and then left at 0 (the dry stack's fn_cohesion). Default:
-  // all of them, always safe.
+  // Which force columns this law's compute() may write (a law outside the contact model,
+  // contact_model.hpp, whose laws say it by ContactLaw::writes): the kernel clears those before
+  // the laws; a column no law writes is cleared once after each rebuild and then left at 0.
+  // Default: all of them, always safe.
   virtual unsigned force_columns() const { return all_force_columns; }
-  // The kernel's offer, asked right after force_columns(): `may` holds the columns of
-  // force_columns() that no law before this one (not absorbed) writes. A law returns those of
-  // them that its compute() on the pair table will set this step on every row as
-  // 0.0 + its value, without reading them (the bits of adding to a cleared column); the kernel
-  // then does not clear them first, which saves one pass of stores over each of them. What a law
-  // returns it must honour in that step; 0 (the default) declines, always safe.
-  virtual unsigned take_force_columns(const Context& ctx, unsigned may) { return 0; }
 
   // Set by the kernel from the common keys `between:` and `walls:`.
   bool acts_on_walls = true;

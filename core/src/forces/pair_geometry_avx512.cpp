@@ -7,7 +7,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include <granframe/detail/simd_rows.hpp>
+#include "forces/simd_rows.hpp"
 
 namespace granframe::pair_geometry {
 

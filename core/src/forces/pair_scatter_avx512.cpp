@@ -2,7 +2,7 @@
 // rest of the kernel; only these functions carry the AVX-512 target.
 #include "forces/pair_scatter.hpp"
 
-#include <granframe/detail/simd_rows.hpp>
+#include "forces/simd_rows.hpp"
 
 #include <stdexcept>
 #include <utility>

@@ -115,8 +115,19 @@ void Simulation::make_components() {
   t_events_ = timers_.slot("(kernel) contact events");
   t_reset_ = timers_.slot("(kernel) force and contact reset");
   t_output_ = timers_.slot("(kernel) series, checks, flushes, checkpoints, progress");
+  // The laws of the contact model run in one pass: one row for them all.
+  std::vector<std::string> composed;
+  composed_.assign(interactions_.size(), 0);
+  for (std::size_t k = 0; k < interactions_.size(); ++k)
+    if (auto* law = dynamic_cast<ContactLaw*>(interactions_[k])) {
+      composed_[k] = 1;
+      composed_laws_.push_back(law);
+      composed.push_back(law->type());
+    }
+  if (!composed.empty()) t_contact_laws_ = timers_.slot(fmt::format("(kernel) contact laws: {}", fmt::join(composed, " + ")));
   for (auto& c : owned_)
-    timer_of_[c.get()] = timers_.slot(c->type() + (c->name() != c->type() ? " '" + c->name() + "'" : ""));
+    if (!dynamic_cast<ContactLaw*>(c.get()))
+      timer_of_[c.get()] = timers_.slot(c->type() + (c->name() != c->type() ? " '" + c->name() + "'" : ""));
   for (auto& slot : observers_) slot.trigger.subscribe(events_);  // observers_ is complete: no slot moves
 }
 
@@ -339,9 +350,7 @@ std::string Simulation::schedule_text() const {
       who.push_back("(kernel) contact geometry");
       for (std::size_t l = 0; l < interactions_.size(); ++l) {
         const Interaction* law = interactions_[l];
-        std::string pairs = "pairs";
-        for (std::size_t m = l + 1; m < absorbs_.size(); ++m)  // absorbed: computed in a later law's pass
-          if (absorbs_[m] >> l & 1) pairs = "pairs in " + interactions_[m]->type() + "'s pass";
+        const std::string pairs = composed_[l] ? "pairs in the contact model's pass" : "pairs";
         who.push_back(law->type() + " [" + pairs + (law->acts_on_walls ? ", walls]" : "]"));
       }
       who.push_back("(kernel) forces and torques to particles and walls");

@@ -10,6 +10,7 @@
 #include "step/guards.hpp"
 #include "step/timers.hpp"
 
+#include <granframe/contact_model.hpp>
 #include <granframe/detail/neighbour.hpp>
 
 #include <algorithm>
@@ -74,9 +75,9 @@ class Simulation {
   Context& context() { return *ctx_; }
   ParticleStore& particles() { return particles_; }
   ContactTable& pairs() { return pairs_; }
-  // Whether a later law computed interactions[k] in its own pass over the pair table in the
-  // last interaction phase (Interaction::absorb).
-  bool law_absorbed(std::size_t k) const { return k < absorbed_.size() && absorbed_[k]; }
+  // Whether interactions[k] is a law of the composed contact model (contact_model.hpp), which the
+  // kernel runs in its one pass per table with the other such laws next to it in the stack.
+  bool law_composed(std::size_t k) const { return k < interactions_.size() && composed_[k]; }
   // The pair table's force columns this step's geometry cleared (Interaction::ForceColumn bits).
   unsigned cleared_force_columns() const { return clear_columns_; }
   ContactTable& wall_contacts() { return wall_contacts_; }
@@ -109,7 +110,6 @@ class Simulation {
   void run_phase(Phase p);
   void neighbour_phase(bool force_rebuild = false);
   void interaction_phase();
-  void absorb_laws();
   void plan_force_columns();
   double interaction_range() const;
   double suggested_dt() const;
@@ -153,15 +153,21 @@ class Simulation {
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;
   std::vector<Interaction*> interactions_;
-  // Per law: the laws before it that it computes in its own pass over the pair table (bit k:
-  // interactions_[k]), as Interaction::absorb said this step and the step before (logged when
-  // it changes); per law whether a later law absorbs it this step.
-  std::vector<std::uint64_t> absorbs_, absorbs_logged_;
-  std::vector<std::uint8_t> absorbed_;
+  // The stack as the interaction phase runs it: consecutive laws of the contact model form one
+  // pass (`laws`, the columns they write); any other law runs alone through its compute().
+  struct LawRun {
+    std::vector<ContactLaw*> laws;  // empty: `classic` alone
+    Interaction* classic = nullptr;
+    unsigned writes = 0;
+    bool walls = false;  // some law of the run acts on walls
+  };
+  std::vector<LawRun> law_runs_;
+  std::vector<ContactLaw*> composed_laws_;
+  std::vector<std::uint8_t> composed_;  // per interactions_[k]: a law of the contact model
   // The pair table's force columns (Interaction::ForceColumn bits) the geometry clears this
-  // step (plan_force_columns); those known to hold 0 since the clear after the table's
-  // generation `zero_generation_`, no law writing them.
-  unsigned clear_columns_ = Interaction::all_force_columns, zero_columns_ = 0;
+  // step and those the contact model's pass sets from 0 (plan_force_columns); those known to
+  // hold 0 since the clear after the table's generation `zero_generation_`, no law writing them.
+  unsigned clear_columns_ = Interaction::all_force_columns, pass_sets_ = 0, zero_columns_ = 0;
   // In this step's interaction phase (not the set-up's): the scatter captures the pair table's
   // made and broken rows (`capture_events_`) and, with nothing in pre_force, sets the spheres'
   // forces instead of adding to cleared ones (`scatter_sets_forces_`).
@@ -177,6 +183,7 @@ class Simulation {
   std::unique_ptr<Results> results_;
   TimerTable timers_;
   std::unordered_map<const Component*, int> timer_of_;
+  int t_contact_laws_ = -1;  // the contact model's passes (none without such laws)
   int t_neighbour_ = 0, t_geometry_ = 0, t_assembly_ = 0, t_events_ = 0, t_reset_ = 0, t_output_ = 0, t_integrity_ = 0;
   ProgressLine progress_line_;
   std::chrono::steady_clock::time_point last_flush_, last_checkpoint_;

@@ -37,7 +37,7 @@ void Simulation::neighbour_phase(bool force_rebuild) {
 
 void Simulation::interaction_phase() {
   // The pair table's force slots are cleared by the pipeline's geometry, in its pass, those that
-  // a law writes and does not take whole (plan_force_columns).
+  // a law adds to rather than the contact model's pass setting them (plan_force_columns).
   auto t0 = std::chrono::steady_clock::now();
   wall_contacts_.begin_step();
   timers_.add(t_reset_, seconds_since(t0));
@@ -45,22 +45,31 @@ void Simulation::interaction_phase() {
   t0 = std::chrono::steady_clock::now();
   // A component may rebuild the table between neighbour builds (the liquid adds its bonds).
   if (!pipeline_.planned_for(pairs_)) pipeline_.plan(particles_, pairs_);
-  absorb_laws();
   plan_force_columns();
   pipeline_.geometry(particles_, domain_, pairs_, clear_columns_);
   PairPipeline::wall_geometry(particles_, domain_, wall_contacts_);
   timers_.add(t_geometry_, seconds_since(t0));
-  for (std::size_t k = 0; k < interactions_.size(); ++k) {
-    Interaction* law = interactions_[k];
-    t0 = std::chrono::steady_clock::now();
-    ContactBatch b{pairs_, 0, pairs_.size(), false};
-    if (!absorbed_[k]) law->compute(*ctx_, b);
-    if (law->acts_on_walls && wall_contacts_.size() > 0) {
-      ContactBatch bw{wall_contacts_, 0, wall_contacts_.size(), true};
-      law->compute(*ctx_, bw);
+  t0 = std::chrono::steady_clock::now();
+  for (ContactLaw* law : composed_laws_) law->prepare(*ctx_);
+  for (const LawRun& run : law_runs_) {
+    if (run.classic) {
+      if (t_contact_laws_ >= 0) timers_.add(t_contact_laws_, seconds_since(t0));
+      t0 = std::chrono::steady_clock::now();
+      ContactBatch b{pairs_, 0, pairs_.size(), false};
+      run.classic->compute(*ctx_, b);
+      if (run.classic->acts_on_walls && wall_contacts_.size() > 0) {
+        ContactBatch bw{wall_contacts_, 0, wall_contacts_.size(), true};
+        run.classic->compute(*ctx_, bw);
+      }
+      timers_.add(timer_of_[run.classic], seconds_since(t0));
+      t0 = std::chrono::steady_clock::now();
+      continue;
     }
-    timers_.add(timer_of_[law], seconds_since(t0));
+    run_contact_laws(*ctx_, pairs_, false, 0, pairs_.size(), run.laws, pass_sets_, run.writes);
+    if (run.walls && wall_contacts_.size() > 0)
+      run_contact_laws(*ctx_, wall_contacts_, true, 0, wall_contacts_.size(), run.laws, 0u, run.writes);
   }
+  if (t_contact_laws_ >= 0) timers_.add(t_contact_laws_, seconds_since(t0));
   t0 = std::chrono::steady_clock::now();
   pipeline_.scatter(particles_, pairs_, (zero_columns_ & Interaction::fn_cohesion_column) != 0, scatter_sets_forces_,
                     capture_events_);
@@ -68,51 +77,33 @@ void Simulation::interaction_phase() {
   timers_.add(t_assembly_, seconds_since(t0));
 }
 
-// Which laws a later law computes in its own pass over the pair table this step
-// (Interaction::absorb); asked every step, as a stage may change what the laws say.
-void Simulation::absorb_laws() {
-  const std::size_t n = interactions_.size();
-  absorbs_.assign(n, 0);
-  absorbed_.assign(n, 0);
-  absorbs_logged_.resize(n, 0);
-  for (std::size_t k = 1; k < n && k < 64; ++k) {
-    const std::uint64_t mask = interactions_[k]->absorb(*ctx_, std::span<Interaction* const>(interactions_.data(), k)) &
-                               ((std::uint64_t{1} << k) - 1);
-    absorbs_[k] = mask;
-    for (std::size_t e = 0; e < k; ++e)
-      if (mask >> e & 1) absorbed_[e] = 1;
-    if (mask == absorbs_logged_[k]) continue;
-    absorbs_logged_[k] = mask;
-    std::string who;
-    for (std::size_t e = 0; e < k; ++e)
-      if (mask >> e & 1) {
-        if (!who.empty()) who += ", ";
-        who += interactions_[e]->type();
-      }
-    // How the laws' passes are fused changes no force: a speed detail, for --verbose.
-    if (mask) log_->debug("{} computes {} in its own pass over the pair table (the same forces; their rows of the timer table count only wall contacts)", interactions_[k]->type(), who);
-    else log_->debug("{} no longer computes the laws before it in its own pass", interactions_[k]->type());
-  }
-  // A law absorbed by one that is itself absorbed would not run at all.
-  for (std::size_t k = 0; k < n; ++k)
-    if (absorbed_[k] && absorbs_[k]) throw std::logic_error(interactions_[k]->type() + " both absorbs earlier laws and is absorbed");
-}
-
-// Which of the pair table's force columns the geometry clears this step: those whose first
-// writer among the laws that run (in stack order) does not take them whole
-// (Interaction::take_force_columns), and, once after each rebuild, those that no law writes.
-// Clearing is a pass of stores over 40 bytes a row; a law that sets every row anyway saves it.
+// The stack as this step runs it (LawRun), and which of the pair table's force columns the
+// geometry clears: with only laws of the contact model, none (their one pass sets every row of
+// the columns they write); with other laws, every column some law writes. A column no law writes
+// is cleared once after each rebuild and then left at 0. Asked every step: a stage may change
+// what the laws write.
 void Simulation::plan_force_columns() {
-  unsigned written = 0, clear = 0;
+  law_runs_.clear();
+  unsigned written = 0;
+  bool classic = false;
   for (std::size_t k = 0; k < interactions_.size(); ++k) {
-    if (absorbed_[k]) continue;  // its absorber's force_columns() speaks for it
     Interaction* law = interactions_[k];
-    const unsigned writes = law->force_columns() & Interaction::all_force_columns;
-    const unsigned first = writes & ~written;
-    const unsigned taken = first ? law->take_force_columns(*ctx_, first) & first : 0u;
-    clear |= first & ~taken;
-    written |= writes;
+    if (!composed_[k]) {
+      law_runs_.push_back({{}, law, law->force_columns() & Interaction::all_force_columns, law->acts_on_walls});
+      written |= law_runs_.back().writes;
+      classic = true;
+      continue;
+    }
+    auto* model = static_cast<ContactLaw*>(law);
+    if (law_runs_.empty() || law_runs_.back().classic) law_runs_.push_back({});
+    LawRun& run = law_runs_.back();
+    run.laws.push_back(model);
+    run.writes |= model->writes() & Interaction::all_force_columns;
+    run.walls |= law->acts_on_walls;
+    written |= run.writes;
   }
+  unsigned clear = classic ? written : 0u;
+  pass_sets_ = classic ? 0u : written;
   const unsigned unwritten = Interaction::all_force_columns & ~written;
   if (zero_generation_ != pairs_.generation()) zero_columns_ = 0;
   zero_columns_ &= unwritten;  // a column some law writes now no longer holds 0

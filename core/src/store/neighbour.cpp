@@ -3,7 +3,7 @@
 #include <cmath>
 #include <granframe/detail/neighbour.hpp>
 #include <granframe/simd.hpp>
-#include <granframe/detail/simd_rows.hpp>
+#include "forces/simd_rows.hpp"
 #include <limits>
 #include <omp.h>
 #include <sstream>

@@ -69,50 +69,48 @@ class LaplaceYoung final : public BridgeLaw {
 
   void setup(Context& ctx) override {
     BridgeLaw::setup(ctx);
-    bridge_volume_slot_ = ctx.pairs.register_state("bridge_volume", 0.0);
-    if (cache_) {  // the columns BridgeLaw::setup registered for cache_shape
-      std::string prefix = name();
-      std::replace(prefix.begin(), prefix.end(), '/', '_');
-      cached_volume_slot_ = ctx.pairs.register_state(prefix + ".cached_volume", 0.0);
-      rupture_slot_ = ctx.pairs.register_state(prefix + ".rupture_gap", 0.0);
-    }
     outside_ = 0;
     warned_ = false;
   }
 
-  // Subtracts from fn_cohesion, which the kernel clears (it never sets it).
-  unsigned take_force_columns(const Context&, unsigned) override { return 0; }
-
-  void compute(Context& ctx, ContactBatch& b) override {
-    if (b.walls) return;
-    ContactTable& t = b.table;
-    const auto volume = std::as_const(t).state(bridge_volume_slot_);
+  // The bridges outside the table, counted (and warned about once) per force evaluation.
+  void prepare(Context& ctx) override {
+    BridgeLaw::prepare(ctx);
+    const ContactTable& t = ctx.pairs;
+    const auto volume = t.state(volume_slot_);
     const auto& radius = ctx.particles.radius;
-    std::span<double> cached, gaps;
-    if (cache_) {
-      cached = t.state(cached_volume_slot_), gaps = t.state(rupture_slot_);
-      if (cache_stale_) std::fill(cached.begin(), cached.end(), 0.0), cache_stale_ = false;
-    }
-    for (std::size_t c = b.begin; c < b.end; ++c) {
+    for (std::size_t c = 0; c < t.size(); ++c) {
       const double v = volume[c];
-      if (!(v > 0.0) || !applies(ctx, b, c)) continue;
+      if (!(v > 0.0)) continue;
       const double ri = radius[t.i[c]], rj = radius[t.j[c]];
+      if (!coordinates_of(ri, rj, v).inside) note_outside(ctx, ri, rj, v);
+    }
+  }
+
+  void block(simd::Level level, const Context& ctx, ContactRows& r) const override {
+    simd::run(level, [&] { bridge_rows(ctx, r); });
+  }
+
+  // Per row with a bridge: its rupture gap (cached with the volume it is for: a new or changed
+  // bridge looks it up again, and a stage that sets a parameter clears the cache), then the force
+  // at its gap; ruptured bridges are left inactive (the liquid takes the volume back).
+  void bridge_rows(const Context& ctx, ContactRows& r) const {
+    const double* vol = r.column(volume_slot_);
+    double* cached = r.state(cached_volume_slot_);
+    double* gaps = r.state(rupture_slot_);
+    const auto& radius = ctx.particles.radius;
+    for (std::size_t k = 0; k < r.size; ++k) {
+      const double v = vol[k];
+      if (!(v > 0.0) || (r.applies && !r.applies[k])) continue;
+      const double ri = radius[r.i[k]], rj = radius[r.j[k]];
       const Coordinates at = coordinates_of(ri, rj, v);
-      if (!at.inside) note_outside(ctx, ri, rj, v);
-      // The rupture gap, cached with the volume it is for when cache_shape (a new or changed bridge
-      // looks it up again, and a stage that sets a parameter clears the cache).
-      double rupture;
-      if (cache_) {
-        if (cached[c] != v) gaps[c] = rupture_of(at, v), cached[c] = v;
-        rupture = gaps[c];
-      } else {
-        rupture = rupture_of(at, v);
-      }
-      const double gap = t.gap[c];
-      if (gap > rupture) continue;  // ruptured: left inactive, the liquid takes the volume back
+      if (cached[k] != v) gaps[k] = rupture_of(at, v), cached[k] = v;
+      const double rupture = gaps[k];
+      const double gap = r.gap[k];
+      if (gap > rupture) continue;
       const double xi = gap <= 0 ? 0.0 : 2 / std::numbers::pi * std::asin(std::sqrt(gap / rupture));
-      t.fn_cohesion[c] -= two_pi_gamma_ * std::sqrt(ri * rj) * std::exp(table().force_at(at.ratio, at.log_volume, contact_angle_, xi));
-      t.active[c] = 1;
+      r.fn_cohesion[k] -= two_pi_gamma_ * std::sqrt(ri * rj) * std::exp(table().force_at(at.ratio, at.log_volume, contact_angle_, xi));
+      r.active[k] = 1;
     }
   }
 
@@ -149,7 +147,6 @@ class LaplaceYoung final : public BridgeLaw {
   }
 
   double two_pi_gamma_ = 0, largest_rupture_ratio_ = 0;
-  int bridge_volume_slot_ = -1, cached_volume_slot_ = -1, rupture_slot_ = -1;
   std::uint64_t outside_ = 0;  // bridge-steps outside the table so far
   bool warned_ = false;
 };

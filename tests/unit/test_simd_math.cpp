@@ -1,10 +1,12 @@
-// The capillary laws' exponential (plugins/capillary/exponential.hpp): close to std::exp
-// everywhere, exactly std::exp outside its range, and the same bits at AVX-512 as one at a time.
+// The vector layer's exponential (granframe/simd_math.hpp): close to std::exp everywhere,
+// exactly std::exp outside its range, and the block form's bits those of the scalar form at every
+// vector level.
 #include <catch2/catch.hpp>
 
-#include <capillary/exponential.hpp>
 #include <granframe/simd.hpp>
+#include <granframe/simd_math.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -12,7 +14,7 @@
 #include <random>
 #include <vector>
 
-using granframe::capillary::exponential;
+using granframe::simd::exponential;
 
 namespace {
 
@@ -37,7 +39,7 @@ std::vector<double> points() {
 
 }  // namespace
 
-TEST_CASE("capillary exponential: within 2 ulps of std::exp over [-708, 709], std::exp beyond", "[capillary][exp]") {
+TEST_CASE("simd exponential: within 2 ulps of std::exp over [-708, 709], std::exp beyond", "[simd][exp]") {
   std::int64_t worst = 0;
   double worst_x = 0;
   for (double x : points()) {
@@ -55,26 +57,27 @@ TEST_CASE("capillary exponential: within 2 ulps of std::exp over [-708, 709], st
   CHECK(std::isnan(exponential(std::numeric_limits<double>::quiet_NaN())));
 }
 
-#if GRANFRAME_SIMD_ROWS
-TEST_CASE("capillary exponential: eight lanes at AVX-512 give the bits of the scalar form", "[capillary][exp][simd]") {
-  if (granframe::simd::level() != granframe::simd::Level::avx512) {
-    // ctest reports the case as skipped on this line (SKIP_REGULAR_EXPRESSION, tests/CMakeLists.txt).
-    WARN("SKIPPED: no AVX-512 on this CPU, the eight-lane form is not run");
-    return;
-  }
+TEST_CASE("simd exponentials: the block form gives the bits of the scalar form at every vector level", "[simd][exp]") {
+  using granframe::simd::Level;
   std::vector<double> x = points();
-  // Lanes out of the range and NaNs among in-range ones.
+  // Values out of the range and NaNs among in-range ones.
   for (double v : {-800.0, 710.0, std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::infinity()})
     for (int k = 0; k < 5; ++k) x.insert(x.begin() + 3 * k + 1, v);
-  while (x.size() % 8) x.push_back(-1.0);
-  std::vector<double> wide(x.size());
-  [&]() __attribute__((target("avx512f,avx512dq,avx512vl"))) {
-    for (std::size_t k = 0; k < x.size(); k += 8)
-      _mm512_storeu_pd(wide.data() + k, granframe::capillary::exponential_avx512(_mm512_loadu_pd(x.data() + k)));
-  }();
-  std::size_t differ = 0;
-  for (std::size_t k = 0; k < x.size(); ++k)
-    differ += std::bit_cast<std::uint64_t>(wide[k]) != std::bit_cast<std::uint64_t>(exponential(x[k]));
-  CHECK(differ == 0);
+  for (const Level level : {Level::baseline, Level::avx2, Level::avx512}) {
+    INFO("level " << granframe::simd::name(level));
+    if (level > granframe::simd::highest_supported()) {
+      // ctest reports the case as skipped on this line (SKIP_REGULAR_EXPRESSION, tests/CMakeLists.txt).
+      WARN("SKIPPED: the CPU lacks " << granframe::simd::name(level) << ", its block form is not run");
+      continue;
+    }
+    std::vector<double> block(x.size());
+    granframe::simd::run(level, [&] {
+      for (std::size_t k = 0; k < x.size(); k += 64)
+        granframe::simd::exponentials(x.data() + k, block.data() + k, std::min<std::size_t>(64, x.size() - k));
+    });
+    std::size_t differ = 0;
+    for (std::size_t k = 0; k < x.size(); ++k)
+      differ += std::bit_cast<std::uint64_t>(block[k]) != std::bit_cast<std::uint64_t>(exponential(x[k]));
+    CHECK(differ == 0);
+  }
 }
-#endif

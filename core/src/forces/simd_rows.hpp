@@ -114,6 +114,32 @@ GRANFRAME_AVX512_ROWS void gather_rows3_avx512(const double* __restrict column, 
   gather_rows3(column, rows, first, m, out, k);
 }
 
+// out[a][k] = column[3 (first + k) + a] for the consecutive rows k < m: three whole vectors a group
+// of eight, deinterleaved in registers.
+GRANFRAME_AVX512_ROWS void load_rows3_avx512(const double* __restrict column, std::size_t first, std::size_t m,
+                                            double (&out)[3][kBlock]) {
+  std::size_t k = 0;
+  for (; k + 8 <= m; k += 8) {
+    const double* p = column + 3 * (first + k);
+    const avx512::Lanes v = avx512::deinterleave(_mm512_loadu_pd(p), _mm512_loadu_pd(p + 8), _mm512_loadu_pd(p + 16));
+    _mm512_storeu_pd(out[0] + k, v.x);
+    _mm512_storeu_pd(out[1] + k, v.y);
+    _mm512_storeu_pd(out[2] + k, v.z);
+  }
+  gather_rows3(column, nullptr, first, m, out, k);
+}
+
+// column[3 (first + k) + a] = in[a][k] for the rows k < m in whole groups of eight; returns how many
+// rows it stored (the caller stores the rest).
+GRANFRAME_AVX512_ROWS std::size_t scatter_rows3_avx512(const double (&in)[3][kBlock], double* __restrict column,
+                                                      std::size_t first, std::size_t m) {
+  std::size_t k = 0;
+  for (; k + 8 <= m; k += 8)
+    avx512::store_rows(column + 3 * (first + k),
+                       avx512::Lanes{_mm512_loadu_pd(in[0] + k), _mm512_loadu_pd(in[1] + k), _mm512_loadu_pd(in[2] + k)});
+  return k;
+}
+
 #undef GRANFRAME_AVX512_INLINE
 #undef GRANFRAME_AVX512_ROWS
 #else
@@ -122,6 +148,10 @@ GRANFRAME_AVX512_ROWS void gather_rows3_avx512(const double* __restrict column, 
 inline void gather_rows3_avx512(const double* __restrict column, const std::uint32_t* rows, std::size_t first,
                                 std::size_t m, double (&out)[3][kBlock]) {
   gather_rows3(column, rows, first, m, out);
+}
+inline std::size_t scatter_rows3_avx512(const double (&)[3][kBlock], double*, std::size_t, std::size_t) { return 0; }
+inline void load_rows3_avx512(const double* __restrict column, std::size_t first, std::size_t m, double (&out)[3][kBlock]) {
+  gather_rows3(column, nullptr, first, m, out);
 }
 #endif
 
