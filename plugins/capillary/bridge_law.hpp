@@ -36,7 +36,7 @@ class BridgeLaw : public ContactLaw {
     return volume > 0 ? shape(volume, ri, rj).rupture : 0.0;
   }
   // fn_cohesion and active only: a friction law after it reads fn_contact as the laws before it left it.
-  unsigned writes() const override { return fn_cohesion_column; }
+  unsigned writes() const override { return fn_cohesion_column | acting_flag; }
   // Whether the cached shapes need a look this evaluation (a volume written, rows changed).
   void prepare(Context& ctx) override;
 
@@ -118,29 +118,23 @@ void BridgeLaw::bridge_rows(const Law& law, const Context& ctx, ContactRows& r) 
   // The rows whose bridge spans an open gap, listed: their attractions (an exponential each) are
   // computed over the list, a fraction of the block.
   constexpr std::size_t B = ContactRows::kRows;
-  alignas(64) double open[B], take[B], bonded[B], attraction[B];
+  alignas(64) double spans[B], open[B], attraction[B];
   std::uint32_t spanning[B];
-  std::size_t n = 0;
   for (std::size_t k = 0; k < m; ++k) {
     const double g = gap[k];
-    spanning[n] = static_cast<std::uint32_t>(k);
-    n += (vol[k] > 0.0) & !(g <= 0.0) & !(g > rupture[k]);
+    spans[k] = (vol[k] > 0.0) & !(g <= 0.0) & !(g > rupture[k]) ? 1.0 : 0.0;
+    open[k] = 0.0;
   }
+  const std::size_t n = simd::list_where(spans, m, spanning);
   law.attractions(at_contact, decay, gap, spanning, n, attraction);
-  for (std::size_t k = 0; k < m; ++k) open[k] = 0.0;
   for (std::size_t q = 0; q < n; ++q) open[spanning[q]] = attraction[q];
   for (std::size_t k = 0; k < m; ++k) {
     const double g = gap[k];
     const bool bond = (vol[k] > 0.0) & !(g > rupture[k]);
     const double part = g <= 0.0 ? at_contact[k] : open[k];
-    take[k] = bond ? part : 0.0;
-    bonded[k] = bond ? 1.0 : 0.0;
+    r.fn_cohesion[k] -= bond ? part : 0.0;
+    r.acting[k] = bond ? 1.0 : r.acting[k];
   }
-  if (r.applies)
-    for (std::size_t k = 0; k < m; ++k)
-      if (!r.applies[k]) take[k] = bonded[k] = 0.0;
-  for (std::size_t k = 0; k < m; ++k) r.fn_cohesion[k] -= take[k];
-  for (std::size_t k = 0; k < m; ++k) r.active[k] |= static_cast<std::uint8_t>(bonded[k] != 0.0);
 }
 
 // capillary/richefeu: Richefeu, Radjai, El Youssoufi (2006) eqs. (4)-(7).

@@ -34,16 +34,32 @@ void NormalViscous::setup(Context& ctx) {
   if (alpha_ >= 1.0)
     ctx.log.warn("damping/normal_viscous: alpha_n = {} >= 1 is overdamped: colliding spheres do not bounce "
                  "and separate only as the spring relaxes", alpha_);
+  pair_root_ = ctx.pairs.register_state("damping_root_reduced_mass", 0.0);
+  wall_root_ = ctx.wall_contacts.register_state("damping_root_reduced_mass", 0.0);
+}
+
+// sqrt(m) per row, kept while the rows stay the same: a reduced mass changes only when the
+// table's rows do, and a square root per row and step costs more than reading it.
+void NormalViscous::prepare(Context& ctx) {
+  auto refresh = [](ContactTable& t, int slot, std::uint64_t& generation) {
+    if (generation == t.generation() && t.state(slot).size() == t.size()) return;
+    auto root = t.state(slot);
+    for (std::size_t c = 0; c < t.size(); ++c) root[c] = std::sqrt(t.reduced_mass[c]);
+    generation = t.generation();
+  };
+  refresh(ctx.pairs, pair_root_, pair_generation_);
+  if (acts_on_walls) refresh(ctx.wall_contacts, wall_root_, wall_generation_);
 }
 
 // In overlap only, by a select (the kernel fills the normal and relative velocity of every row).
 // clip: the elastic + damping sum (fn_contact so far) never attractive.
 void NormalViscous::rows(const Context&, ContactRows& r) const {
   const double coef = 2.0 * alpha_ * std::sqrt(kn_);
+  const double* root_mass = r.column(r.walls ? wall_root_ : pair_root_);
   for (std::size_t k = 0; k < r.size; ++k) {
     const double gap_rate = r.velocity[0][k] * r.normal[0][k] + r.velocity[1][k] * r.normal[1][k] +
                             r.velocity[2][k] * r.normal[2][k];
-    const double fd = -coef * std::sqrt(r.reduced_mass[k]) * gap_rate;
+    const double fd = -coef * root_mass[k] * gap_rate;
     const double clipped = clip_ && r.fn_contact[k] + fd < 0.0 ? -r.fn_contact[k] : fd;
     r.fn_contact[k] += r.gap[k] < 0.0 ? clipped : 0.0;
   }

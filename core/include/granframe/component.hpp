@@ -199,6 +199,8 @@ class Interaction : public Component {
 
   // The pair table's force columns, as bits of a mask.
   enum ForceColumn : unsigned { fn_contact_column = 1, fn_cohesion_column = 2, ft_column = 4, all_force_columns = 7 };
+  // With the columns in ContactLaw::writes(): the law may hold pairs beyond overlap (acting).
+  static constexpr unsigned acting_flag = 8;
   // Which force columns this law's compute() may write (a law outside the contact model,
   // contact_model.hpp, whose laws say it by ContactLaw::writes): the kernel clears those before
   // the laws; a column no law writes is cleared once after each rebuild and then left at 0.

@@ -18,7 +18,8 @@ namespace granframe {
 
 // One block of a contact table as the laws see it. Geometry columns are read-only; the force sums
 // start at 0 and each law adds its part (positive fn = repulsive; ft = the tangential force on i);
-// `active` is the table's column (the kernel set it to gap < 0; a law acting across a gap sets it).
+// a law that holds a pair across a gap (a bridge) sets acting[k] = 1 (the kernel then marks the row
+// active, as it marked the rows in overlap).
 struct ContactRows {
   static constexpr std::size_t kRows = simd::kBlock;
 
@@ -33,7 +34,6 @@ struct ContactRows {
   const double* __restrict reduced_mass = nullptr;
   const Index* __restrict i = nullptr;
   const Index* __restrict j = nullptr;
-  std::uint8_t* __restrict active = nullptr;
   // The unit normal from i to j and the velocity of j's surface relative to i's at the contact
   // point (rotation included), by component: normal[0][k] is entry k's x.
   alignas(64) double normal[3][kRows];
@@ -43,9 +43,13 @@ struct ContactRows {
   alignas(64) double fn_contact[kRows];
   alignas(64) double fn_cohesion[kRows];
   alignas(64) double ft[3][kRows];
-  // Laws with a material filter (`between:`): applies[k] != 0 where the law acts. The kernel keeps
-  // the force sums of the other rows as they were; a law with state columns leaves those rows'
-  // state as it would for a row out of contact. nullptr: the law acts on every row.
+  // 1.0 where a law holds the pair this step beyond overlap, else 0.0: set by the laws whose
+  // writes() has acting_flag (and present only when one of the block's laws has it).
+  alignas(64) double acting[kRows];
+  // Laws with a material filter (`between:`): applies[k] != 0 where the law acts. The kernel puts
+  // back the force sums and `acting` of the other rows after the law's block, so a law need not
+  // look; one with state columns leaves those rows' state as for a row out of contact.
+  // nullptr: the law acts on every row.
   const std::uint8_t* applies = nullptr;
 
   // A state column of this table (ContactTable::register_state) from row `first`: for writing, or
@@ -59,7 +63,8 @@ struct ContactRows {
 // (writes) and whether it acts on walls (default_walls, `walls:`).
 class ContactLaw : public Interaction {
  public:
-  // The force sums this law adds to (Interaction::ForceColumn bits).
+  // The force sums this law adds to (Interaction::ForceColumn bits), and acting_flag if it may
+  // hold a pair beyond overlap (ContactRows::acting).
   virtual unsigned writes() const = 0;
   // Once per force evaluation, after the kernel filled the geometry and before the pass: work that
   // is not per row (per-sphere sums, caches of per-row data that changed). Runs on one thread.

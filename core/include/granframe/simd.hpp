@@ -14,6 +14,7 @@
 #pragma once
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 #if defined(_OPENMP)
 #include <omp.h>
@@ -42,6 +43,11 @@ inline double max(double a, double b) { return a < b ? b : a; }
 // Rows per block: the local arrays of a block kernel stay in L1 and give the vectoriser whole
 // AVX-512 registers.
 inline constexpr std::size_t kBlock = 64;
+
+// The entries k < m (m <= kBlock) where flag[k] != 0.0, in ascending order, written to rows[0 ..
+// n - 1]; returns n. A block kernel's list of the few rows a costly expression is needed for (a
+// loop appending to a list stays scalar; at AVX-512 this is a compress of eight flags at a time).
+std::size_t list_where(const double* flag, std::size_t m, std::uint32_t* rows);
 
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 // flatten: the lambda (and what it calls) is inlined and compiled with the wrapper's target.

@@ -37,13 +37,17 @@ void load_sums(const ContactTable& t, ContactRows& r, unsigned set) {
   const std::size_t b = r.first, m = r.size;
   const double* fn_contact = t.fn_contact.data() + b;
   const double* fn_cohesion = t.fn_cohesion.data() + b;
-  const bool keep_contact = !(set & Interaction::fn_contact_column), keep_cohesion = !(set & Interaction::fn_cohesion_column);
-  for (std::size_t k = 0; k < m; ++k) {
-    r.fn_contact[k] = keep_contact ? fn_contact[k] : 0.0;
-    r.fn_cohesion[k] = keep_cohesion ? fn_cohesion[k] : 0.0;
-  }
+  if (set & Interaction::fn_contact_column)
+    for (std::size_t k = 0; k < m; ++k) r.fn_contact[k] = 0.0;
+  else
+    for (std::size_t k = 0; k < m; ++k) r.fn_contact[k] = fn_contact[k];
+  if (set & Interaction::fn_cohesion_column)
+    for (std::size_t k = 0; k < m; ++k) r.fn_cohesion[k] = 0.0;
+  else
+    for (std::size_t k = 0; k < m; ++k) r.fn_cohesion[k] = fn_cohesion[k];
   if (set & Interaction::ft_column) {
-    for (int a = 0; a < 3; ++a) std::fill_n(r.ft[a], m, 0.0);
+    for (int a = 0; a < 3; ++a)
+      for (std::size_t k = 0; k < m; ++k) r.ft[a][k] = 0.0;
   } else {
     const double* ft = reinterpret_cast<const double*>(t.ft.data());
     for (std::size_t k = 0; k < m; ++k)
@@ -70,7 +74,7 @@ void store_sums(ContactTable& t, const ContactRows& r, unsigned written, bool wi
 
 // The force sums of one block, kept while a law with a material filter runs.
 struct Sums {
-  double fn_contact[simd::kBlock], fn_cohesion[simd::kBlock], ft[3][simd::kBlock];
+  double fn_contact[simd::kBlock], fn_cohesion[simd::kBlock], ft[3][simd::kBlock], acting[simd::kBlock];
 };
 
 void run_filtered(const ContactLaw& law, simd::Level level, const Context& ctx, ContactRows& r) {
@@ -85,6 +89,7 @@ void run_filtered(const ContactLaw& law, simd::Level level, const Context& ctx, 
   std::copy_n(r.fn_contact, r.size, kept.fn_contact);
   std::copy_n(r.fn_cohesion, r.size, kept.fn_cohesion);
   for (int a = 0; a < 3; ++a) std::copy_n(r.ft[a], r.size, kept.ft[a]);
+  std::copy_n(r.acting, r.size, kept.acting);
   r.applies = applies;
   law.block(level, ctx, r);
   r.applies = nullptr;
@@ -93,14 +98,17 @@ void run_filtered(const ContactLaw& law, simd::Level level, const Context& ctx, 
     r.fn_contact[k] = kept.fn_contact[k];
     r.fn_cohesion[k] = kept.fn_cohesion[k];
     for (int a = 0; a < 3; ++a) r.ft[a][k] = kept.ft[a][k];
+    r.acting[k] = kept.acting[k];
   }
 }
 
 void run_rows(Context& ctx, ContactTable& t, bool walls, std::size_t first, std::size_t last,
               std::span<ContactLaw* const> laws, unsigned set, unsigned written, simd::Level level) {
   const bool wide = level == simd::Level::avx512;
+  const bool acting = (written & Interaction::acting_flag) != 0;
   ContactRows r(t);
   r.walls = walls;
+  std::fill_n(r.acting, ContactRows::kRows, 0.0);  // stays 0 where no law may set it
   for (std::size_t b = first; b < last; b += simd::kBlock) {
     r.first = b;
     r.size = std::min(last, b + simd::kBlock) - b;
@@ -108,15 +116,21 @@ void run_rows(Context& ctx, ContactTable& t, bool walls, std::size_t first, std:
     r.reduced_mass = t.reduced_mass.data() + b;
     r.i = t.i.data() + b;
     r.j = t.j.data() + b;
-    r.active = t.active.data() + b;
     load_geometry(t, r, wide);
     load_sums(t, r, set);
+    if (acting)
+      for (std::size_t k = 0; k < r.size; ++k) r.acting[k] = 0.0;
     for (const ContactLaw* law : laws) {
       if (walls && !law->acts_on_walls) continue;
       if (law->material_filter.empty()) law->block(level, ctx, r);
       else run_filtered(*law, level, ctx, r);
     }
     store_sums(t, r, written, wide);
+    if (acting) {
+      std::uint8_t* active = t.active.data() + b;
+      for (std::size_t k = wide ? simd::or_flags_avx512(active, r.acting, r.size) : 0; k < r.size; ++k)
+        active[k] |= static_cast<std::uint8_t>(r.acting[k] != 0.0);
+    }
   }
 }
 

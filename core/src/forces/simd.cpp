@@ -1,6 +1,10 @@
 // Which vector level the block kernels of simd.hpp run at (detected once per process).
 #include <granframe/simd.hpp>
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -63,6 +67,37 @@ const char* name(Level level) {
     case Level::avx2: return "avx2";
     default: return "baseline";
   }
+}
+
+namespace {
+std::size_t list_where_scalar(const double* flag, std::size_t from, std::size_t m, std::uint32_t* rows, std::size_t n) {
+  for (std::size_t k = from; k < m; ++k) {
+    rows[n] = static_cast<std::uint32_t>(k);
+    n += flag[k] != 0.0;
+  }
+  return n;
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+__attribute__((target("avx512f,avx512dq,avx512vl"))) std::size_t list_where_avx512(const double* flag, std::size_t m,
+                                                                                  std::uint32_t* rows) {
+  std::size_t n = 0, k = 0;
+  __m256i index = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+  for (; k + 8 <= m; k += 8, index = _mm256_add_epi32(index, _mm256_set1_epi32(8))) {
+    const __mmask8 set = _mm512_cmp_pd_mask(_mm512_loadu_pd(flag + k), _mm512_setzero_pd(), _CMP_NEQ_UQ);
+    _mm256_mask_compressstoreu_epi32(rows + n, set, index);
+    n += static_cast<std::size_t>(__builtin_popcount(set));
+  }
+  return list_where_scalar(flag, k, m, rows, n);
+}
+#endif
+}  // namespace
+
+std::size_t list_where(const double* flag, std::size_t m, std::uint32_t* rows) {
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (level() == Level::avx512) return list_where_avx512(flag, m, rows);
+#endif
+  return list_where_scalar(flag, 0, m, rows, 0);
 }
 
 }  // namespace granframe::simd

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #if !defined(__clang__)
@@ -129,6 +130,21 @@ GRANFRAME_AVX512_ROWS void load_rows3_avx512(const double* __restrict column, st
   gather_rows3(column, nullptr, first, m, out, k);
 }
 
+// flags[k] |= (values[k] != 0) for k < m in whole groups of eight; returns how many it took.
+__attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) inline std::size_t or_flags_avx512(std::uint8_t* flags,
+                                                                                          const double* values,
+                                                                                          std::size_t m) {
+  std::size_t k = 0;
+  for (; k + 8 <= m; k += 8) {
+    const __mmask8 set = _mm512_cmp_pd_mask(_mm512_loadu_pd(values + k), _mm512_setzero_pd(), _CMP_NEQ_UQ);
+    std::uint64_t bytes;
+    std::memcpy(&bytes, flags + k, 8);
+    bytes |= _pdep_u64(set, 0x0101010101010101ull);
+    std::memcpy(flags + k, &bytes, 8);
+  }
+  return k;
+}
+
 // column[3 (first + k) + a] = in[a][k] for the rows k < m in whole groups of eight; returns how many
 // rows it stored (the caller stores the rest).
 GRANFRAME_AVX512_ROWS std::size_t scatter_rows3_avx512(const double (&in)[3][kBlock], double* __restrict column,
@@ -150,6 +166,7 @@ inline void gather_rows3_avx512(const double* __restrict column, const std::uint
   gather_rows3(column, rows, first, m, out);
 }
 inline std::size_t scatter_rows3_avx512(const double (&)[3][kBlock], double*, std::size_t, std::size_t) { return 0; }
+inline std::size_t or_flags_avx512(std::uint8_t*, const double*, std::size_t) { return 0; }
 inline void load_rows3_avx512(const double* __restrict column, std::size_t first, std::size_t m, double (&out)[3][kBlock]) {
   gather_rows3(column, nullptr, first, m, out);
 }

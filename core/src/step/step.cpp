@@ -98,9 +98,9 @@ void Simulation::plan_force_columns() {
     if (law_runs_.empty() || law_runs_.back().classic) law_runs_.push_back({});
     LawRun& run = law_runs_.back();
     run.laws.push_back(model);
-    run.writes |= model->writes() & Interaction::all_force_columns;
+    run.writes |= model->writes() & (Interaction::all_force_columns | Interaction::acting_flag);
     run.walls |= law->acts_on_walls;
-    written |= run.writes;
+    written |= run.writes & Interaction::all_force_columns;
   }
   unsigned clear = classic ? written : 0u;
   pass_sets_ = classic ? 0u : written;

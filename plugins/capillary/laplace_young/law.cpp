@@ -110,7 +110,7 @@ class LaplaceYoung final : public BridgeLaw {
       if (gap > rupture) continue;
       const double xi = gap <= 0 ? 0.0 : 2 / std::numbers::pi * std::asin(std::sqrt(gap / rupture));
       r.fn_cohesion[k] -= two_pi_gamma_ * std::sqrt(ri * rj) * std::exp(table().force_at(at.ratio, at.log_volume, contact_angle_, xi));
-      r.active[k] = 1;
+      r.acting[k] = 1.0;
     }
   }
 
