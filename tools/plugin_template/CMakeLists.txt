@@ -1,5 +1,6 @@
-# An out-of-tree granframe plugin: one capillary law (capillary/linear_bridge), built against an
-# installed granframe, with a test that runs a scene using it and checks the force it produced.
+# An out-of-tree granframe plugin: a capillary law (capillary/linear_bridge), built against an
+# installed granframe, with a test that runs a scene using it and checks the force it produced,
+# and a second law (elastic/hertz_spring) in a library of its own.
 cmake_minimum_required(VERSION 3.20)
 project(granframe_bridges VERSION 0.1.0 LANGUAGES CXX)
 
@@ -13,6 +14,8 @@ find_package(granframe REQUIRED)
 # Builds plugins/libgranframe_bridges.so and its manifest plugins/libgranframe_bridges.types;
 # `cmake --install` puts both in <prefix>/lib/granframe/plugins.
 granframe_add_plugin(NAME bridges TYPES capillary/linear_bridge SOURCES linear_bridge.cpp)
+# A second law, a library of its own: this line and its file are all it took.
+granframe_add_plugin(NAME hertz TYPES elastic/hertz_spring SOURCES hertz_spring.cpp)
 
 # The test: run the scene with the installed granframe, told where this build's plugin is,
 # then compare what it wrote with the law (check_pair.cpp derives the expected values).

@@ -1,9 +1,11 @@
 // capillary/linear_bridge: an example out-of-tree capillary law (tools/plugin_template).
 // f = -kappa R in overlap, -kappa R (1 - gap/d) for 0 <= gap < d, 0 beyond, d = c V^(1/3).
+#include <granframe/contact_model.hpp>
 #include <granframe/plugin.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -14,7 +16,7 @@ namespace {
 // A force that falls linearly from its contact value to zero at the rupture gap: the simplest
 // bridge law with a finite reach. R = sqrt(Ri Rj) as in Richefeu et al. (2006) eq. (4); the
 // rupture gap scales as V^(1/3) as in Lian, Thornton, Adams (1993) for a wetting liquid.
-class LinearBridge final : public granframe::Interaction {
+class LinearBridge final : public granframe::ContactLawOf<LinearBridge> {
  public:
   static void declare(granframe::Declaration& d) {
     d.summary("Capillary bridge with a linear decay: f = -kappa R for gap < 0, -kappa R (1 - gap/d) for "
@@ -52,20 +54,37 @@ class LinearBridge final : public granframe::Interaction {
   double bridge_rupture_distance(double volume, double ri, double rj) const override { return rupture_gap(volume); }
   bool default_walls() const override { return false; }
 
-  void compute(granframe::Context& ctx, granframe::ContactBatch& b) override {
-    if (b.walls) return;
-    granframe::ContactTable& t = b.table;
-    const auto volume = std::as_const(t).state(volume_slot_);
-    const auto& radius = ctx.particles.radius;
-    for (std::size_t c = b.begin; c < b.end; ++c) {
-      if (!(volume[c] > 0.0) || !applies(ctx, b, c)) continue;
-      const double d = rupture_gap(volume[c]);
-      const double gap = t.gap[c];
-      if (gap >= d) continue;  // ruptured: left inactive, so the liquid gets a `broken` event
-      const double at_contact = kappa_ * std::sqrt(radius[t.i[c]] * radius[t.j[c]]);
-      t.fn_cohesion[c] -= gap <= 0.0 ? at_contact : at_contact * (1.0 - gap / d);
-      t.active[c] = 1;  // acts across the gap
+  // The force sum this law adds to: the attraction goes to fn_cohesion, so a friction law after
+  // it reads fn_contact as the laws before it left it.
+  unsigned writes() const override { return fn_cohesion_column; }
+
+  // One block of the pair table (at most ContactRows::kRows rows), compiled for every vector
+  // level. The arithmetic loop reads and writes only the block's arrays and local ones, with
+  // selects instead of branches, so that it vectorises: the radii (read by sphere index) and
+  // the rupture gaps (a library call) are computed before it, each in a loop of its own.
+  void rows(const granframe::Context& ctx, granframe::ContactRows& r) const {
+    constexpr std::size_t B = granframe::ContactRows::kRows;
+    const std::size_t m = r.size;
+    const double* __restrict volume = r.column(volume_slot_);  // read-only: not a change of the column
+    const double* __restrict radius = ctx.particles.radius.data();
+    alignas(64) double radii[B], rupture[B], bonded[B];
+    for (std::size_t k = 0; k < m; ++k) radii[k] = radius[r.i[k]] * radius[r.j[k]];
+    for (std::size_t k = 0; k < m; ++k) rupture[k] = rupture_gap(volume[k]);
+    const double kappa = kappa_;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double gap = r.gap[k], d = rupture[k];
+      // A bridge beyond its rupture gap is left inactive, so the liquid gets a `broken` event.
+      const bool bond = (volume[k] > 0.0) & !(gap >= d);
+      const double at_contact = kappa * std::sqrt(radii[k]);
+      const double attraction = gap <= 0.0 ? at_contact : at_contact * (1.0 - gap / d);
+      r.fn_cohesion[k] -= bond ? attraction : 0.0;
+      bonded[k] = bond ? 1.0 : 0.0;
     }
+    // Outside the law's materials (`between:`) the kernel keeps the force sums; the law keeps
+    // the active flag, which it alone sets.
+    if (r.applies)
+      for (std::size_t k = 0; k < m; ++k) bonded[k] = r.applies[k] ? bonded[k] : 0.0;
+    for (std::size_t k = 0; k < m; ++k) r.active[k] |= static_cast<std::uint8_t>(bonded[k] != 0.0);  // acts across the gap
   }
 
  private:
