@@ -297,13 +297,15 @@ def main():
     # Where the growth is: each part's time per particle-step at each N (the kept run's
     # timer table), and the largest N's whole table.
     parts = [("geometry", "(kernel) contact geometry"), ("assembly", "(kernel) force assembly"),
-             ("friction", "friction/viscous_coulomb"), ("integrator", "velocity_verlet")]
+             ("contact laws", "(kernel) contact laws"), ("integrator", "velocity_verlet")]
     def part_ns(table, n):
         got, total = {}, 0.0
         for l in table.splitlines():
             mm = re.match(r"\s*[0-9.]+ %\s+[0-9.e+-]+ s\s+([0-9.e+-]+) us/step\s+(.*)$", l)
             if mm:
-                got[mm.group(2).strip()] = float(mm.group(1)) * 1e3 / n
+                # The contact model's row names its laws after a colon: matched by its prefix.
+                name = mm.group(2).strip().split(":")[0]
+                got[name] = got.get(name, 0.0) + float(mm.group(1)) * 1e3 / n
                 total += float(mm.group(1)) * 1e3 / n
         named = [got.get(name, 0.0) for _, name in parts]
         return named + [total - sum(named)]
@@ -382,9 +384,9 @@ def main():
     limits = []
     if r_l1[0] > 0.5:
         limits.append("- **granframe vs LAMMPS, 1 thread**: granframe makes three passes per step over the contact table "
-                      "(geometry; the friction law, which computes the elastic and damping laws before it in the same "
-                      "pass (`absorb`, eighth round) and sets the force columns the geometry used to clear (eleventh "
-                      "round); the force scatter, which also lists the contact events), where LAMMPS's "
+                      "(geometry; the contact model's pass, in which every law of the stack works on each block of rows "
+                      "in turn and which sets the force columns; the force scatter, which also lists the contact "
+                      "events), where LAMMPS's "
                       "`pair granular` makes one fused pass over its neighbour list. At AVX-512 the geometry and the "
                       "scatter take eight rows at a time in registers (ninth round), the square roots and divisions run "
                       "vectorised at every level (simd.hpp: the same bits at every level), the friction's contact counts "
@@ -432,13 +434,14 @@ def main():
                           "parallel loops of a step ends in a barrier waiting for the descheduled one. Rerun on a quiet "
                           "machine (bench/HISTORY.md has a quiet-machine analysis).")
     if r_w[0] > 1.5:
-        def row_us(table, name):  # a timer-table row's us per step (0 if absent)
-            mm = re.search(r"([0-9.e+-]+) us/step\s+" + re.escape(name) + r"\s*$", table, flags=re.M)
+        def row_us(table, name):  # a timer-table row's us per step (0 if absent); a prefix of its name
+            mm = re.search(r"([0-9.e+-]+) us/step\s+" + re.escape(name) + r".*$", table, flags=re.M)
             return float(mm.group(1)) if mm else 0.0
         def step_us(table):
             return sum(float(x) for x in re.findall(r"([0-9.e+-]+) us/step", table))
         dry_t, wet_t = profile[("dry", 1)][1], profile[("wet", 1)][1]
-        cap = row_us(wet_t, "capillary/richefeu")
+        # The capillary law's share: the contact model's pass wet less the same pass dry.
+        cap = row_us(wet_t, "(kernel) contact laws") - row_us(dry_t, "(kernel) contact laws")
         nbr = row_us(wet_t, "(kernel) neighbour check and rebuild") - row_us(dry_t, "(kernel) neighbour check and rebuild")
         builds = f"{nbinfo['wet'][0]} builds against {nbinfo['dry'][0]}" if nbinfo.get("wet") and nbinfo.get("dry") else "more builds"
         limits.append("- **wet / dry**: the wet packing has 30 % more candidate pairs and 60 % more interacting pairs than the "

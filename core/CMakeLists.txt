@@ -13,6 +13,10 @@ target_include_directories(granframe_core PUBLIC
 target_compile_features(granframe_core PUBLIC cxx_std_20)
 # simd.hpp's guarantee (the same numbers at every vector level) needs no FMA contraction.
 target_compile_options(granframe_core INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-ffp-contract=off>)
+# And what lets a law's loop vectorise (the top-level CMakeLists.txt says why): an out-of-tree law
+# gets the in-tree laws' code.
+target_compile_options(granframe_core INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>
+                       $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-trapping-math>)
 # A block loop that copies a column stays a loop the vectoriser compiles in place: as a call to
 # memcpy (what GCC makes of it otherwise) it costs more than the copy.
 target_compile_options(granframe_core PUBLIC $<$<COMPILE_LANG_AND_ID:CXX,GNU>:-fno-tree-loop-distribute-patterns>)

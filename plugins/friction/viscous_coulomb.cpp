@@ -115,16 +115,20 @@ class ViscousCoulomb final : public ContactLawOf<ViscousCoulomb> {
   void setup(Context& ctx) override {
     // The Coulomb threshold reads fn_contact, complete only once every elastic and damping
     // law has added its part: they must all come before this law.
+    // A normal part: a law of the contact model that writes fn_contact, or any law with a
+    // normal stiffness.
+    auto normal_part = [](const Interaction* law) {
+      const auto* model = dynamic_cast<const ContactLaw*>(law);
+      return law->normal_stiffness() > 0 || (model && (model->writes() & fn_contact_column));
+    };
     bool seen_self = false, elastic_before = false;
     for (auto* law : ctx.interactions) {
       if (law == this) {
         seen_self = true;
         continue;
       }
-      const bool normal_part = law->normal_stiffness() > 0 || law->type().rfind("elastic/", 0) == 0 ||
-                               law->type().rfind("damping/", 0) == 0;
-      if (!seen_self && law->normal_stiffness() > 0) elastic_before = true;
-      if (seen_self && normal_part)
+      if (!seen_self && normal_part(law)) elastic_before = true;
+      if (seen_self && normal_part(law))
         throw UsageError(fmt::format("{}: {} comes after it in interactions:, but the friction threshold reads the "
                                      "elastic + damping normal force: list {} before {}",
                                      type(), law->type(), law->type(), type()));

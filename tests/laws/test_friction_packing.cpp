@@ -209,9 +209,8 @@ void check_against_recount(Simulation& sim, const Histories& before, CountCheck&
 
 TEST_CASE("the relaxed friction's contact counts, kept from step to step, agree with a recount at every step",
           "[laws][friction][counts]") {
-  // One thread: the friction loop runs over a kept list of the rows in overlap (rows that left
-  // it stay listed until compacted); two threads on a table of more than 4096 rows: every row,
-  // the counts' changes found by both threads. Each as contacts are made, broken and made again.
+  // One thread, and two threads on a table of more than 4096 rows (the counts' changes found by
+  // both threads). Each as contacts are made, broken and made again.
   for (const auto& [count, box, threads] : {std::tuple{500, 0.016, 1}, std::tuple{2400, 0.025, 2}}) {
     RunOptions options;
     options.threads = threads;
@@ -331,6 +330,66 @@ std::size_t count_force_bit_differences(Simulation& a, Simulation& b) {
   return differ;
 }
 }  // namespace
+
+namespace {
+// A spring of the contact model that says no normal_stiffness() (as a nonlinear law would not).
+class PlainSpring final : public ContactLawOf<PlainSpring> {
+ public:
+  static void declare(Declaration& d) { d.summary("test: fn_contact -= 1000 min(gap, 0), no normal_stiffness()"); }
+  unsigned writes() const override { return fn_contact_column; }
+  void rows(const Context&, ContactRows& r) const {
+    for (std::size_t k = 0; k < r.size; ++k) r.fn_contact[k] -= 1000.0 * simd::min(r.gap[k], 0.0);
+  }
+};
+
+std::unique_ptr<testing::TestSim> make_sim_with_plain_spring(const std::string& yaml) {
+  auto t = std::make_unique<testing::TestSim>();
+  register_builtin_components(t->registry);
+  t->registry.add<PlainSpring>("test/plain_spring", Kind::interaction);
+  RunOptions options;
+  options.progress = false;
+  options.write_output = false;
+  Scene scene = testing::load_test_scene(*t, yaml, {});
+  t->sim = std::make_unique<Simulation>(std::move(scene), t->registry, options, testing::quiet_logger());
+  t->sim->build();
+  return t;
+}
+}  // namespace
+
+TEST_CASE("friction/viscous_coulomb asks that the laws writing fn_contact come before it, whatever they say of a "
+          "stiffness", "[laws][friction][contact_model]") {
+  std::string yaml = squeezed_gas(500, 0.016);
+  const std::string spring = "  - {type: elastic/linear, kn: 1000}\n", dashpot = "  - {type: damping/normal_viscous, alpha_n: 0.8}\n";
+  yaml.erase(yaml.find(dashpot), dashpot.size());
+  const std::size_t at = yaml.find(spring);
+  yaml.erase(at, spring.size());
+  // The plain spring alone before the friction: accepted, and it is what the threshold reads.
+  std::string before = yaml;
+  before.insert(at, "  - {type: test/plain_spring}\n");
+  auto t = make_sim_with_plain_spring(before);
+  for (int s = 0; s < 3000; ++s) t->sim->step();
+  const ContactTable& pairs = t->sim->pairs();
+  std::size_t sliding = 0, touching = 0;
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    if (!(pairs.gap[c] < 0)) continue;
+    CHECK(pairs.fn_contact[c] == -1000.0 * pairs.gap[c]);
+    CHECK(pairs.ft[c].norm() <= 0.4 * pairs.fn_contact[c] * (1 + 1e-12));  // the Coulomb cap on that force
+    sliding += pairs.ft[c].norm() > 0;
+    ++touching;
+  }
+  INFO(touching << " pairs in overlap");
+  CHECK(sliding > 100);
+  // After it: refused, naming both.
+  std::string after = yaml;
+  const std::string friction = "  - {type: friction/viscous_coulomb";
+  after.insert(after.find('\n', after.find(friction)) + 1, "  - {type: test/plain_spring}\n");
+  try {
+    make_sim_with_plain_spring(after);
+    FAIL("a law writing fn_contact after the friction was accepted");
+  } catch (const UsageError& e) {
+    CHECK_THAT(e.what(), Catch::Matchers::Contains("test/plain_spring comes after it"));
+  }
+}
 
 TEST_CASE("the contact model's one pass gives, bit for bit, each law run in a pass of its own",
           "[laws][friction][contact_model]") {

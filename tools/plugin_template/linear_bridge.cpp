@@ -55,8 +55,8 @@ class LinearBridge final : public granframe::ContactLawOf<LinearBridge> {
   bool default_walls() const override { return false; }
 
   // The force sum this law adds to: the attraction goes to fn_cohesion, so a friction law after
-  // it reads fn_contact as the laws before it left it.
-  unsigned writes() const override { return fn_cohesion_column; }
+  // it reads fn_contact as the laws before it left it; and it holds pairs across a gap (acting).
+  unsigned writes() const override { return fn_cohesion_column | acting_flag; }
 
   // One block of the pair table (at most ContactRows::kRows rows), compiled for every vector
   // level. The arithmetic loop reads and writes only the block's arrays and local ones, with
@@ -67,24 +67,19 @@ class LinearBridge final : public granframe::ContactLawOf<LinearBridge> {
     const std::size_t m = r.size;
     const double* __restrict volume = r.column(volume_slot_);  // read-only: not a change of the column
     const double* __restrict radius = ctx.particles.radius.data();
-    alignas(64) double radii[B], rupture[B], bonded[B];
+    alignas(64) double radii[B], rupture[B];
     for (std::size_t k = 0; k < m; ++k) radii[k] = radius[r.i[k]] * radius[r.j[k]];
     for (std::size_t k = 0; k < m; ++k) rupture[k] = rupture_gap(volume[k]);
     const double kappa = kappa_;
     for (std::size_t k = 0; k < m; ++k) {
       const double gap = r.gap[k], d = rupture[k];
-      // A bridge beyond its rupture gap is left inactive, so the liquid gets a `broken` event.
+      // A bridge beyond its rupture gap no longer acts, so the liquid gets a `broken` event.
       const bool bond = (volume[k] > 0.0) & !(gap >= d);
       const double at_contact = kappa * std::sqrt(radii[k]);
       const double attraction = gap <= 0.0 ? at_contact : at_contact * (1.0 - gap / d);
       r.fn_cohesion[k] -= bond ? attraction : 0.0;
-      bonded[k] = bond ? 1.0 : 0.0;
+      r.acting[k] = bond ? 1.0 : r.acting[k];  // holds the pair, across the gap too
     }
-    // Outside the law's materials (`between:`) the kernel keeps the force sums; the law keeps
-    // the active flag, which it alone sets.
-    if (r.applies)
-      for (std::size_t k = 0; k < m; ++k) bonded[k] = r.applies[k] ? bonded[k] : 0.0;
-    for (std::size_t k = 0; k < m; ++k) r.active[k] |= static_cast<std::uint8_t>(bonded[k] != 0.0);  // acts across the gap
   }
 
  private:

@@ -53,9 +53,8 @@ class ContactTable {
   std::vector<double> gap, reduced_mass;
   std::vector<Vec3> normal, relative_velocity;
 
-  // --- forces, zeroed by the kernel, added to by laws ----------------------------------
-  // On the pair table a law may instead take a column from the kernel and set it whole
-  // (Interaction::take_force_columns); a column that no law writes stays 0 between rebuilds.
+  // --- forces, set by the contact model's pass (or zeroed by the kernel and added to) ----
+  // A column that no law writes stays 0 between rebuilds.
   // Scalars along the normal, positive = repulsive (pushes i away from j).
   // fn_contact: the parts that act only in contact (elastic, damping): the friction
   // threshold reads it. fn_cohesion: attractive parts (capillary), usually negative.

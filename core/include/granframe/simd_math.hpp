@@ -1,7 +1,7 @@
 // Functions of the vector layer that a law calls on a block's arrays: exp(x) one value at a time
 // (exponential) and over a block (exponentials), with the same bits either way and at every
 // vector level, so that a law using it evolves bit for bit the same at every level
-// (tests/laws/test_simd_math.cpp). glibc's exp is a call per value that no loop vectorises.
+// (tests/unit/test_simd_math.cpp). glibc's exp is a call per value that no loop vectorises.
 //
 // Method: x = n ln2 + r with n = nearest(x / ln2), |r| <= ln2 / 2 (ln2 split in two, Cody and
 // Waite, so x - n ln2_hi is exact), exp(r) by its Taylor series to r^13 (truncation below 1e-17)
