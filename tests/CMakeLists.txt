@@ -1,10 +1,13 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-# Unit and law tests: one Catch2 executable; each TEST_CASE becomes a ctest test.
+# Unit and law tests: one Catch2 executable; each TEST_CASE becomes a ctest test. A plugin's own
+# tests live beside it (plugins/<plugin>/tests/); those here exercise the kernel or several
+# plugins together.
 file(GLOB GRANFRAME_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/laws/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/errors/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/errors/*.cpp
+  ${CMAKE_SOURCE_DIR}/plugins/*/tests/*.cpp ${CMAKE_SOURCE_DIR}/plugins/*/*/tests/*.cpp)
 add_executable(granframe_tests ${GRANFRAME_TEST_SOURCES})
 target_link_libraries(granframe_tests PRIVATE granframe_core granframe_laplace_young_solver Catch2::Catch2 yaml-cpp nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
                       granframe_openmp)  # test_simd runs simd::for_blocks on two threads

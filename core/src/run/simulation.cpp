@@ -162,7 +162,7 @@ void Simulation::build() {
   // The first integrate_first reads "the previous step's forces": give it those of the initial
   // state (a checkpoint restores its own). With F = 0 there, every scheme misses a kick and any
   // loaded start (gravity, initial overlaps, damping on initial velocities) is first order in
-  // dt (docs/numerics.md, tests/laws/test_integrators.cpp).
+  // dt (docs/numerics.md, plugins/integrators/tests/test_integrators.cpp).
   if (!resuming) {
     ctx_->initial_forces = true;
     particles_.clear_forces();
