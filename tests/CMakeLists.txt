@@ -64,7 +64,7 @@ if(GRANFRAME_SANITIZE)
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_output.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_hdf5.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_hdf5_journal.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_checkpoint.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_registry.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_generators.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_cli.cpp)
+    ${CMAKE_SOURCE_DIR}/plugins/generators/tests/test_generators.cpp ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_cli.cpp)
   add_executable(granframe_hostile_tests ${GRANFRAME_HOSTILE_TEST_SOURCES})
   target_link_libraries(granframe_hostile_tests PRIVATE granframe_core Catch2::Catch2 yaml-cpp nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
   target_include_directories(granframe_hostile_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/support ${GRANFRAME_INTERNAL_INCLUDES})
