@@ -42,7 +42,7 @@ void NormalViscous::setup(Context& ctx) {
 // table's rows do, and a square root per row and step costs more than reading it.
 void NormalViscous::prepare(Context& ctx) {
   auto refresh = [](ContactTable& t, int slot, std::uint64_t& generation) {
-    if (generation == t.generation() && t.state(slot).size() == t.size()) return;
+    if (generation == t.generation()) return;
     auto root = t.state(slot);
     for (std::size_t c = 0; c < t.size(); ++c) root[c] = std::sqrt(t.reduced_mass[c]);
     generation = t.generation();

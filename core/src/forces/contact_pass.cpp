@@ -6,13 +6,10 @@
 #include "forces/simd_rows.hpp"
 
 #include <algorithm>
-#include <cstring>
 #include <vector>
 
 namespace granframe {
 namespace {
-
-using Column3 = double (&)[3][simd::kBlock];
 
 // A block's normals and relative velocities, component by component.
 void load_geometry(const ContactTable& t, ContactRows& r, bool wide) {
@@ -21,14 +18,9 @@ void load_geometry(const ContactTable& t, ContactRows& r, bool wide) {
   if (wide) {
     simd::load_rows3_avx512(normal, r.first, r.size, r.normal);
     simd::load_rows3_avx512(velocity, r.first, r.size, r.velocity);
-    return;
-  }
-  for (std::size_t k = 0; k < r.size; ++k) {
-    const std::size_t c = r.first + k;
-    for (int a = 0; a < 3; ++a) {
-      r.normal[a][k] = normal[3 * c + a];
-      r.velocity[a][k] = velocity[3 * c + a];
-    }
+  } else {
+    simd::gather_rows3(normal, nullptr, r.first, r.size, r.normal);
+    simd::gather_rows3(velocity, nullptr, r.first, r.size, r.velocity);
   }
 }
 
@@ -49,9 +41,7 @@ void load_sums(const ContactTable& t, ContactRows& r, unsigned set) {
     for (int a = 0; a < 3; ++a)
       for (std::size_t k = 0; k < m; ++k) r.ft[a][k] = 0.0;
   } else {
-    const double* ft = reinterpret_cast<const double*>(t.ft.data());
-    for (std::size_t k = 0; k < m; ++k)
-      for (int a = 0; a < 3; ++a) r.ft[a][k] = ft[3 * (b + k) + a];
+    simd::gather_rows3(reinterpret_cast<const double*>(t.ft.data()), nullptr, b, m, r.ft);
   }
 }
 
@@ -65,10 +55,8 @@ void store_sums(ContactTable& t, const ContactRows& r, unsigned written, bool wi
     for (std::size_t k = 0; k < m; ++k) fn_cohesion[k] = r.fn_cohesion[k];
   if (written & Interaction::ft_column) {
     double* ft = reinterpret_cast<double*>(t.ft.data());
-    std::size_t k = 0;
-    if (wide) k = simd::scatter_rows3_avx512(r.ft, ft, b, m);
-    for (; k < m; ++k)
-      for (int a = 0; a < 3; ++a) ft[3 * (b + k) + a] = r.ft[a][k];
+    if (wide) simd::scatter_rows3_avx512(r.ft, ft, b, m);
+    else simd::scatter_rows3(r.ft, ft, b, m);
   }
 }
 

@@ -42,6 +42,14 @@ inline void gather_rows3(const double* __restrict column, const std::uint32_t* r
   }
 }
 
+// column[3 (first + k) + a] = in[a][k] for from <= k < m: the inverse of gather_rows3 for
+// consecutive rows.
+inline void scatter_rows3(const double (&in)[3][kBlock], double* __restrict column, std::size_t first, std::size_t m,
+                          std::size_t from = 0) {
+  for (std::size_t k = from; k < m; ++k)
+    for (int a = 0; a < 3; ++a) column[3 * (first + k) + a] = in[a][k];
+}
+
 #if GRANFRAME_SIMD_ROWS
 #define GRANFRAME_AVX512_INLINE __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) inline
 // Not always_inline: a block kernel is also compiled for the lower levels, where it calls them.
@@ -145,15 +153,15 @@ __attribute__((target("avx512f,avx512dq,avx512vl,bmi2"))) inline std::size_t or_
   return k;
 }
 
-// column[3 (first + k) + a] = in[a][k] for the rows k < m in whole groups of eight; returns how many
-// rows it stored (the caller stores the rest).
-GRANFRAME_AVX512_ROWS std::size_t scatter_rows3_avx512(const double (&in)[3][kBlock], double* __restrict column,
-                                                      std::size_t first, std::size_t m) {
+// column[3 (first + k) + a] = in[a][k] for k < m: whole groups of eight in registers, the rest
+// by scatter_rows3.
+GRANFRAME_AVX512_ROWS void scatter_rows3_avx512(const double (&in)[3][kBlock], double* __restrict column,
+                                               std::size_t first, std::size_t m) {
   std::size_t k = 0;
   for (; k + 8 <= m; k += 8)
     avx512::store_rows(column + 3 * (first + k),
                        avx512::Lanes{_mm512_loadu_pd(in[0] + k), _mm512_loadu_pd(in[1] + k), _mm512_loadu_pd(in[2] + k)});
-  return k;
+  scatter_rows3(in, column, first, m, k);
 }
 
 #undef GRANFRAME_AVX512_INLINE
@@ -165,7 +173,10 @@ inline void gather_rows3_avx512(const double* __restrict column, const std::uint
                                 std::size_t m, double (&out)[3][kBlock]) {
   gather_rows3(column, rows, first, m, out);
 }
-inline std::size_t scatter_rows3_avx512(const double (&)[3][kBlock], double*, std::size_t, std::size_t) { return 0; }
+inline void scatter_rows3_avx512(const double (&in)[3][kBlock], double* __restrict column, std::size_t first,
+                                 std::size_t m) {
+  scatter_rows3(in, column, first, m);
+}
 inline std::size_t or_flags_avx512(std::uint8_t*, const double*, std::size_t) { return 0; }
 inline void load_rows3_avx512(const double* __restrict column, std::size_t first, std::size_t m, double (&out)[3][kBlock]) {
   gather_rows3(column, nullptr, first, m, out);

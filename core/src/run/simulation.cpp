@@ -125,6 +125,15 @@ void Simulation::make_components() {
       composed.push_back(law->type());
     }
   if (!composed.empty()) t_contact_laws_ = timers_.slot(fmt::format("(kernel) contact laws: {}", fmt::join(composed, " + ")));
+  // The stack as the interaction phase runs it: consecutive laws of the contact model in one run.
+  for (std::size_t k = 0; k < interactions_.size(); ++k) {
+    if (!composed_[k]) {
+      law_runs_.push_back({{}, interactions_[k]});
+      continue;
+    }
+    if (law_runs_.empty() || law_runs_.back().classic) law_runs_.push_back({});
+    law_runs_.back().laws.push_back(static_cast<ContactLaw*>(interactions_[k]));
+  }
   for (auto& c : owned_)
     if (!dynamic_cast<ContactLaw*>(c.get()))
       timer_of_[c.get()] = timers_.slot(c->type() + (c->name() != c->type() ? " '" + c->name() + "'" : ""));

@@ -153,8 +153,9 @@ class Simulation {
   std::vector<std::unique_ptr<Component>> owned_;
   Integrator* integrator_ = nullptr;
   std::vector<Interaction*> interactions_;
-  // The stack as the interaction phase runs it: consecutive laws of the contact model form one
-  // pass (`laws`, the columns they write); any other law runs alone through its compute().
+  // The stack as the interaction phase runs it, made once at set-up: consecutive laws of the
+  // contact model form one pass (`laws`); any other law runs alone through its compute(). What
+  // each run writes and whether it acts on walls: this step's (plan_force_columns).
   struct LawRun {
     std::vector<ContactLaw*> laws;  // empty: `classic` alone
     Interaction* classic = nullptr;

@@ -77,29 +77,27 @@ void Simulation::interaction_phase() {
   timers_.add(t_assembly_, seconds_since(t0));
 }
 
-// The stack as this step runs it (LawRun), and which of the pair table's force columns the
-// geometry clears: with only laws of the contact model, none (their one pass sets every row of
+// What each run of the stack writes this step (LawRun), and which of the pair table's force columns
+// the geometry clears: with only laws of the contact model, none (their one pass sets every row of
 // the columns they write); with other laws, every column some law writes. A column no law writes
 // is cleared once after each rebuild and then left at 0. Asked every step: a stage may change
 // what the laws write.
 void Simulation::plan_force_columns() {
-  law_runs_.clear();
   unsigned written = 0;
   bool classic = false;
-  for (std::size_t k = 0; k < interactions_.size(); ++k) {
-    Interaction* law = interactions_[k];
-    if (!composed_[k]) {
-      law_runs_.push_back({{}, law, law->force_columns() & Interaction::all_force_columns, law->acts_on_walls});
-      written |= law_runs_.back().writes;
+  for (LawRun& run : law_runs_) {
+    if (run.classic) {
+      run.writes = run.classic->force_columns() & Interaction::all_force_columns;
+      run.walls = run.classic->acts_on_walls;
       classic = true;
-      continue;
+    } else {
+      run.writes = 0;
+      run.walls = false;
+      for (const ContactLaw* law : run.laws) {
+        run.writes |= law->writes() & (Interaction::all_force_columns | Interaction::acting_flag);
+        run.walls |= law->acts_on_walls;
+      }
     }
-    auto* model = static_cast<ContactLaw*>(law);
-    if (law_runs_.empty() || law_runs_.back().classic) law_runs_.push_back({});
-    LawRun& run = law_runs_.back();
-    run.laws.push_back(model);
-    run.writes |= model->writes() & (Interaction::all_force_columns | Interaction::acting_flag);
-    run.walls |= law->acts_on_walls;
     written |= run.writes & Interaction::all_force_columns;
   }
   unsigned clear = classic ? written : 0u;
