@@ -461,8 +461,8 @@ def main():
         n_big, _, t_big, _, nb_big, tl_big, _ = scaling[-1]
         s8 = next(s for s in scaling if s[0] == 8000)
         rows_big = float(nb_big[2]) / 2 * n_big if nb_big else 3.77 * n_big
-        # Bytes a step moves, counted from the arrays each pass touches (bench/HISTORY.md,
-        # ninth and tenth rounds): ~400 per pair row (columns) and ~370 per sphere (integrator).
+        # Bytes a step moves, counted from the arrays each pass touches (bench/HISTORY.md): per
+        # pair row the contact columns, per sphere the integrator's arrays.
         rate = (400 * rows_big + 370 * n_big) / (t_big * n_big) / 1e9
         probe_text = (f"bench/memory_probe.cpp on the first core: {probe[0]:.0f} GB/s streaming reads, {probe[1]:.0f} GB/s "
                       f"read-modify-write; a read at random {probe[2]:.0f} ns over 512 MB, {probe[3]:.0f} ns over 4 MB"

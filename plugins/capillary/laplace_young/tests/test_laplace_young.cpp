@@ -40,8 +40,8 @@ TEST_CASE("Laplace-Young: the force is the same at both contact lines and at the
 
 TEST_CASE("Laplace-Young: the contact force of equal spheres tends to 2 pi gamma R cos(theta) as V -> 0",
           "[laplace_young]") {
-  // The deficit falls in proportion to the filling angle psi (measured: 0.39 psi at theta = 0,
-  // 0.41 psi at 0.2 rad, for V/R^3 = 1e-2 ... 1e-6): bounded by 0.45 psi and falling.
+  // The deficit falls in proportion to the filling angle psi: bounded by a constant times psi
+  // (0.45, above what the solver gives at both angles) and falling with the volume.
   for (double theta : {0.0, 0.2}) {
     double previous = 1;
     for (double volume : {1e-2, 1e-4, 1e-6}) {
@@ -62,7 +62,7 @@ TEST_CASE("Laplace-Young: the contact force of equal spheres tends to 2 pi gamma
 
 TEST_CASE("Laplace-Young: the toroidal approximation becomes exact for small bridges", "[laplace_young]") {
   // Gorge force of the circular meridian with the solver's filling angle, equal spheres at contact:
-  // the difference falls with the bridge (measured 2.5 %, 0.90 %, 0.30 % at V/R^3 = 1e-2, 1e-4, 1e-6).
+  // the difference falls with the bridge, below 0.4 % at the smallest volume tested.
   double previous = 1;
   for (double volume : {1e-2, 1e-4, 1e-6}) {
     const ly::Bridge b = ly::solve_at_contact({1, 1, 0}, volume);
